@@ -1,0 +1,1 @@
+//! dakota: under construction.
