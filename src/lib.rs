@@ -15,3 +15,6 @@ pub mod dakota;
 pub mod optim;
 pub mod signal;
 pub mod theory;
+pub mod bloch;
+pub mod lattice;
+pub mod sim;

@@ -1,0 +1,531 @@
+//! Time stepping of the modified lattice spring model.
+//!
+//! State is structure-of-arrays over the padded lattice grid (see [`crate::lattice`]):
+//! displacements `u_x, u_y` (mm) and rotation `θ` (rad) at integer times, velocities
+//! `v_x, v_y` (km/s = mm/µs) and angular velocity `ω` (rad/µs) at half times (leapfrog,
+//! Eqs. 51–54). One step is one parallel sweep that reads the current displacements and writes
+//! the next ones into a second buffer; the buffers are then swapped. Nothing is allocated
+//! inside [`Simulation::step`].
+//!
+//! Boundary handling: missing bonds simply do not act (free); fixed nodes have Δt/m = Δt/I = 0
+//! so they never move; sponge nodes multiply their velocities by `exp(−γΔt)` each step; a
+//! periodic box refreshes its ghost rows and columns after every step.
+
+pub mod kernel;
+pub mod source;
+
+use rayon::prelude::*;
+
+use crate::lattice::{EdgeCondition, Lattice, DIRECTIONS, FULL_MASK};
+use kernel::{boundary_node, interior_run, Inputs, KernelConsts, RowOut};
+pub use source::{Source, SourceMode, Wavelet};
+
+/// Everything that defines a run, in model units. Built by the config layer after validation.
+#[derive(Debug, Clone)]
+pub struct ModelSpec {
+    pub lattice: Lattice,
+    /// Normal stiffness Kn (kN/mm).
+    pub kn: f64,
+    /// Shear stiffness Ks (kN/mm).
+    pub ks: f64,
+    /// Mass per padded index (mg); only entries of existing nodes are read.
+    pub mass: Vec<f64>,
+    /// Rotational inertia per padded index (mg·mm²).
+    pub inertia: Vec<f64>,
+    pub edge: EdgeCondition,
+    /// Cundall damping ζ ∈ [0, 1] (Eq. 57).
+    pub zeta: f64,
+    /// Time step Δt (µs).
+    pub dt: f64,
+    pub source: Option<Source>,
+}
+
+/// Which damping kernel a run uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DampingKernel {
+    /// The damped kernel when ζ > 0, the undamped one when ζ = 0.
+    Auto,
+    /// Always the damped kernel (for verifying that ζ = 0 is bit-identical to no damping).
+    AlwaysDamped,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Run {
+    /// Padded index of the first node.
+    start: usize,
+    len: usize,
+    interior: bool,
+}
+
+/// Energies at a synchronised time (kN·mm = J·1e-3... in model units mg·mm²/µs² = kN·mm).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EnergySample {
+    /// Time (µs).
+    pub t: f64,
+    pub kinetic_translation: f64,
+    pub kinetic_rotation: f64,
+    pub potential: f64,
+    /// kinetic + potential.
+    pub total: f64,
+    /// The leapfrog invariant ½ v_{n+½}ᵀ M v_{n+½} + ½ u_nᵀ K u_{n+1}, exactly conserved by an
+    /// undamped, unforced run.
+    pub shadow: f64,
+}
+
+/// A running simulation.
+pub struct Simulation {
+    pub lattice: Lattice,
+    consts: KernelConsts,
+    mass: Vec<f64>,
+    inertia: Vec<f64>,
+    dtm: Vec<f64>,
+    dti: Vec<f64>,
+    decay: Vec<f64>,
+    runs: Vec<Run>,
+    /// Per real row: range into `runs`.
+    row_runs: Vec<(usize, usize)>,
+    offsets: [[isize; 6]; 2],
+    source: Option<Source>,
+    pub damping_kernel: DampingKernel,
+    // State.
+    pub ux: Vec<f64>,
+    pub uy: Vec<f64>,
+    pub th: Vec<f64>,
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    pub w: Vec<f64>,
+    nx: Vec<f64>,
+    ny: Vec<f64>,
+    nt: Vec<f64>,
+    /// Scratch for energy sampling (previous half-step velocities).
+    prev_v: [Vec<f64>; 3],
+    step: u64,
+    simd: Simd,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Simd {
+    Baseline,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+fn detect_simd() -> Simd {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::env::var_os("MLSM_NO_SIMD").is_none() && std::is_x86_feature_detected!("avx2") {
+            return Simd::Avx2;
+        }
+    }
+    Simd::Baseline
+}
+
+/// Rows handled by one parallel task. Results do not depend on it.
+const ROWS_PER_TASK: usize = 4;
+
+impl Simulation {
+    /// Set up a simulation at rest (all displacements zero) at t = 0.
+    pub fn new(spec: ModelSpec) -> Simulation {
+        let lat = spec.lattice;
+        let total = lat.exists.len();
+        let dt = spec.dt;
+        let mut dtm = vec![0.0; total];
+        let mut dti = vec![0.0; total];
+        let mut decay = vec![1.0; total];
+        let fixed: Vec<usize> =
+            if spec.edge == EdgeCondition::Fixed { lat.outer_boundary() } else { Vec::new() };
+        for &p in &lat.nodes {
+            dtm[p] = dt / spec.mass[p];
+            dti[p] = dt / spec.inertia[p];
+            if let EdgeCondition::Absorbing { width, strength } = spec.edge {
+                let (x, y) = lat.position(p);
+                if let Some(delta) = lat.distance_to_outer_edge(x, y) {
+                    if delta < width {
+                        let r = 1.0 - delta.max(0.0) / width;
+                        decay[p] = (-strength * r * r * dt).exp();
+                    }
+                }
+            }
+        }
+        for &p in &fixed {
+            dtm[p] = 0.0;
+            dti[p] = 0.0;
+        }
+        let force_node =
+            spec.source.filter(|s| s.mode == SourceMode::Force).map(|s| s.node);
+        let mut runs = Vec::new();
+        let mut row_runs = Vec::with_capacity(lat.ny);
+        for j in 0..lat.ny {
+            let first = runs.len();
+            let mut cur: Option<Run> = None;
+            for i in 0..lat.nx {
+                let p = lat.index(i, j);
+                let kind = if !lat.exists[p] {
+                    None
+                } else {
+                    Some(lat.mask[p] == FULL_MASK && Some(p) != force_node)
+                };
+                match (kind, cur.as_mut()) {
+                    (Some(int), Some(r)) if r.interior == int && int => r.len += 1,
+                    (Some(int), _) => {
+                        if let Some(r) = cur.take() {
+                            runs.push(r);
+                        }
+                        cur = Some(Run { start: p, len: 1, interior: int });
+                    }
+                    (None, _) => {
+                        if let Some(r) = cur.take() {
+                            runs.push(r);
+                        }
+                    }
+                }
+            }
+            if let Some(r) = cur.take() {
+                runs.push(r);
+            }
+            row_runs.push((first, runs.len()));
+        }
+        let offsets = [lat.offsets(false), lat.offsets(true)];
+        let mut sim = Simulation {
+            consts: KernelConsts {
+                kn: spec.kn,
+                ks: spec.ks,
+                hd: 0.5 * lat.d,
+                dt,
+                zeta: spec.zeta,
+            },
+            mass: spec.mass,
+            inertia: spec.inertia,
+            dtm,
+            dti,
+            decay,
+            runs,
+            row_runs,
+            offsets,
+            source: spec.source,
+            damping_kernel: DampingKernel::Auto,
+            ux: vec![0.0; total],
+            uy: vec![0.0; total],
+            th: vec![0.0; total],
+            vx: vec![0.0; total],
+            vy: vec![0.0; total],
+            w: vec![0.0; total],
+            nx: vec![0.0; total],
+            ny: vec![0.0; total],
+            nt: vec![0.0; total],
+            prev_v: [vec![0.0; total], vec![0.0; total], vec![0.0; total]],
+            step: 0,
+            simd: detect_simd(),
+            lattice: lat,
+        };
+        sim.apply_source_at_start();
+        sim
+    }
+
+    fn apply_source_at_start(&mut self) {
+        if let Some(src) = self.source {
+            if src.mode == SourceMode::Displacement {
+                if let Some(u) = src.wavelet.value(0.0) {
+                    self.uy[src.node] = u;
+                }
+            }
+        }
+    }
+
+    /// Time step Δt (µs).
+    pub fn dt(&self) -> f64 {
+        self.consts.dt
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.step
+    }
+
+    /// Current time (µs).
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.consts.dt
+    }
+
+    /// Whether the rows are swept with AVX2 code (runtime detection; same results either way).
+    pub fn uses_avx2(&self) -> bool {
+        self.simd != Simd::Baseline
+    }
+
+    /// Set the state from a function of position: returns (u_x, u_y, θ) and (v_x, v_y, ω) at
+    /// t = 0 and t = −Δt/2 respectively. Fixed nodes stay at rest. Ghosts of a periodic box
+    /// are refreshed.
+    pub fn set_state<F>(&mut self, f: F)
+    where
+        F: Fn(f64, f64) -> ([f64; 3], [f64; 3]),
+    {
+        for k in 0..self.lattice.nodes.len() {
+            let p = self.lattice.nodes[k];
+            if self.dtm[p] == 0.0 {
+                continue;
+            }
+            let (x, y) = self.lattice.position(p);
+            let (u, v) = f(x, y);
+            (self.ux[p], self.uy[p], self.th[p]) = (u[0], u[1], u[2]);
+            (self.vx[p], self.vy[p], self.w[p]) = (v[0], v[1], v[2]);
+        }
+        if self.lattice.periodic {
+            fill_ghosts(&self.lattice, &mut self.ux);
+            fill_ghosts(&self.lattice, &mut self.uy);
+            fill_ghosts(&self.lattice, &mut self.th);
+        }
+    }
+
+    /// Advance one time step.
+    pub fn step(&mut self) {
+        let t = self.time();
+        let t_next = (self.step + 1) as f64 * self.consts.dt;
+        let mut fy_extra = 0.0;
+        let mut force_node = usize::MAX;
+        if let Some(src) = self.source {
+            if src.mode == SourceMode::Force {
+                fy_extra = src.wavelet.value(t).unwrap_or(0.0);
+                force_node = src.node;
+            }
+        }
+        let damped = match self.damping_kernel {
+            DampingKernel::Auto => self.consts.zeta > 0.0,
+            DampingKernel::AlwaysDamped => true,
+        };
+        self.sweep(damped, force_node, fy_extra);
+        if let Some(src) = self.source {
+            if src.mode == SourceMode::Displacement {
+                if let Some(u) = src.wavelet.value(t_next) {
+                    let p = src.node;
+                    self.vy[p] = (u - self.uy[p]) / self.consts.dt;
+                    self.ny[p] = u;
+                }
+            }
+        }
+        if self.lattice.periodic {
+            fill_ghosts(&self.lattice, &mut self.nx);
+            fill_ghosts(&self.lattice, &mut self.ny);
+            fill_ghosts(&self.lattice, &mut self.nt);
+        }
+        std::mem::swap(&mut self.ux, &mut self.nx);
+        std::mem::swap(&mut self.uy, &mut self.ny);
+        std::mem::swap(&mut self.th, &mut self.nt);
+        self.step += 1;
+    }
+
+    fn sweep(&mut self, damped: bool, force_node: usize, fy_extra: f64) {
+        let s = self.lattice.stride;
+        let nrows = self.lattice.ny;
+        let body = s..s * (nrows + 1);
+        let chunk = s * ROWS_PER_TASK;
+        let inp = Inputs {
+            ux: &self.ux,
+            uy: &self.uy,
+            th: &self.th,
+            dtm: &self.dtm,
+            dti: &self.dti,
+            decay: &self.decay,
+            mask: &self.lattice.mask,
+        };
+        let ctx = SweepCtx {
+            k: self.consts,
+            runs: &self.runs,
+            row_runs: &self.row_runs,
+            offsets: &self.offsets,
+            lattice: &self.lattice,
+            force_node,
+            fy_extra,
+            stride: s,
+            simd: self.simd,
+        };
+        self.vx[body.clone()]
+            .par_chunks_mut(chunk)
+            .zip(self.vy[body.clone()].par_chunks_mut(chunk))
+            .zip(self.w[body.clone()].par_chunks_mut(chunk))
+            .zip(self.nx[body.clone()].par_chunks_mut(chunk))
+            .zip(self.ny[body.clone()].par_chunks_mut(chunk))
+            .zip(self.nt[body].par_chunks_mut(chunk))
+            .enumerate()
+            .for_each(|(c, (((((vx, vy), w), ux), uy), th))| {
+                let mut out = RowOut { vx, vy, w, ux, uy, th };
+                let j0 = c * ROWS_PER_TASK;
+                let j1 = (j0 + ROWS_PER_TASK).min(nrows);
+                if damped {
+                    ctx.rows::<true>(&inp, &mut out, j0, j1);
+                } else {
+                    ctx.rows::<false>(&inp, &mut out, j0, j1);
+                }
+            });
+    }
+
+    /// Forces and moment on every node from the current displacements (kN, kN·mm), undamped.
+    pub fn forces(&self) -> Vec<(usize, [f64; 3])> {
+        let inp = Inputs {
+            ux: &self.ux,
+            uy: &self.uy,
+            th: &self.th,
+            dtm: &self.dtm,
+            dti: &self.dti,
+            decay: &self.decay,
+            mask: &self.lattice.mask,
+        };
+        self.lattice
+            .nodes
+            .iter()
+            .map(|&p| {
+                let (_, j) = self.lattice.coords(p);
+                let off = &self.offsets[self.lattice.row_shifted(j) as usize];
+                let (fx, fy, m) = kernel::forces_at(&self.consts, &inp, p, off);
+                (p, [fx, fy, m])
+            })
+            .collect()
+    }
+
+    /// Strain energy ½ Σ (Kn u_n² + Ks u_s²) of the current displacements (kN·mm).
+    pub fn potential_energy(&self) -> f64 {
+        self.bond_bilinear(&self.ux, &self.uy, &self.th, &self.ux, &self.uy, &self.th)
+    }
+
+    /// Σ over bonds of ½ (Kn u_n(a) u_n(b) + Ks u_s(a) u_s(b)) for two displacement states.
+    #[allow(clippy::too_many_arguments)]
+    fn bond_bilinear(
+        &self,
+        ax: &[f64],
+        ay: &[f64],
+        at: &[f64],
+        bx: &[f64],
+        by: &[f64],
+        bt: &[f64],
+    ) -> f64 {
+        let lat = &self.lattice;
+        let (kn, ks, hd) = (self.consts.kn, self.consts.ks, self.consts.hd);
+        let strain = |x: &[f64], y: &[f64], t: &[f64], p: usize, q: usize, b: usize| {
+            let (nx, ny) = DIRECTIONS[b];
+            let (dx, dy) = (x[p] - x[q], y[p] - y[q]);
+            (dx * nx + dy * ny, -dx * ny + dy * nx + hd * (t[p] + t[q]))
+        };
+        let mut e = 0.0;
+        for &p in &lat.nodes {
+            for b in 0..3 {
+                if lat.mask[p] & (1 << b) == 0 {
+                    continue;
+                }
+                let q = lat.neighbour(p, b);
+                let (una, usa) = strain(ax, ay, at, p, q, b);
+                let (unb, usb) = strain(bx, by, bt, p, q, b);
+                e += 0.5 * (kn * una * unb + ks * usa * usb);
+            }
+        }
+        e
+    }
+
+    /// Advance one step and return the energies at the time *before* the step, with kinetic
+    /// energy from the average of the half-step velocities on either side (synchronised).
+    pub fn step_with_energy(&mut self) -> EnergySample {
+        let t = self.time();
+        self.prev_v[0].copy_from_slice(&self.vx);
+        self.prev_v[1].copy_from_slice(&self.vy);
+        self.prev_v[2].copy_from_slice(&self.w);
+        self.step();
+        // After the swap, (nx, ny, nt) hold u_n and (ux, uy, th) hold u_{n+1}.
+        let potential = self.bond_bilinear(&self.nx, &self.ny, &self.nt, &self.nx, &self.ny, &self.nt);
+        let cross = self.bond_bilinear(&self.nx, &self.ny, &self.nt, &self.ux, &self.uy, &self.th);
+        let (mut kt, mut kr, mut half) = (0.0, 0.0, 0.0);
+        for &p in &self.lattice.nodes {
+            let (m, i) = (self.mass[p], self.inertia[p]);
+            let vx = 0.5 * (self.prev_v[0][p] + self.vx[p]);
+            let vy = 0.5 * (self.prev_v[1][p] + self.vy[p]);
+            let w = 0.5 * (self.prev_v[2][p] + self.w[p]);
+            kt += 0.5 * m * (vx * vx + vy * vy);
+            kr += 0.5 * i * w * w;
+            half += 0.5 * (m * (self.vx[p].powi(2) + self.vy[p].powi(2)) + i * self.w[p].powi(2));
+        }
+        EnergySample {
+            t,
+            kinetic_translation: kt,
+            kinetic_rotation: kr,
+            potential,
+            total: kt + kr + potential,
+            shadow: half + cross,
+        }
+    }
+
+    /// Whether every degree of freedom is finite.
+    pub fn is_finite(&self) -> bool {
+        self.lattice.nodes.iter().all(|&p| {
+            self.ux[p].is_finite() && self.uy[p].is_finite() && self.th[p].is_finite()
+        })
+    }
+
+    /// Largest |u| over all nodes (mm).
+    pub fn max_displacement(&self) -> f64 {
+        self.lattice
+            .nodes
+            .iter()
+            .map(|&p| self.ux[p].hypot(self.uy[p]))
+            .fold(0.0, f64::max)
+    }
+}
+
+struct SweepCtx<'a> {
+    k: KernelConsts,
+    runs: &'a [Run],
+    row_runs: &'a [(usize, usize)],
+    offsets: &'a [[isize; 6]; 2],
+    lattice: &'a Lattice,
+    force_node: usize,
+    fy_extra: f64,
+    stride: usize,
+    simd: Simd,
+}
+
+impl SweepCtx<'_> {
+    #[inline(always)]
+    fn rows_body<const DAMPED: bool>(&self, inp: &Inputs, out: &mut RowOut, j0: usize, j1: usize) {
+        let base = (j0 + 1) * self.stride;
+        for j in j0..j1 {
+            let off = &self.offsets[self.lattice.row_shifted(j as isize) as usize];
+            let (r0, r1) = self.row_runs[j];
+            for run in &self.runs[r0..r1] {
+                if run.interior {
+                    interior_run::<DAMPED>(&self.k, inp, out, run.start, run.start - base, run.len, off);
+                } else {
+                    for p in run.start..run.start + run.len {
+                        let extra = if p == self.force_node { self.fy_extra } else { 0.0 };
+                        boundary_node::<DAMPED>(&self.k, inp, out, p, p - base, off, extra);
+                    }
+                }
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn rows_avx2<const DAMPED: bool>(&self, inp: &Inputs, out: &mut RowOut, j0: usize, j1: usize) {
+        self.rows_body::<DAMPED>(inp, out, j0, j1)
+    }
+
+    fn rows<const DAMPED: bool>(&self, inp: &Inputs, out: &mut RowOut, j0: usize, j1: usize) {
+        match self.simd {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: Simd::Avx2 is only chosen after runtime detection of AVX2.
+            Simd::Avx2 => unsafe { self.rows_avx2::<DAMPED>(inp, out, j0, j1) },
+            Simd::Baseline => self.rows_body::<DAMPED>(inp, out, j0, j1),
+        }
+    }
+}
+
+/// Copy wrapped values into the ghost columns and rows of a periodic box.
+fn fill_ghosts(lat: &Lattice, f: &mut [f64]) {
+    let (s, nx, ny) = (lat.stride, lat.nx, lat.ny);
+    for j in 0..ny {
+        let r = (j + 1) * s;
+        f[r] = f[r + nx];
+        f[r + nx + 1] = f[r + 1];
+    }
+    f.copy_within(ny * s..(ny + 1) * s, 0);
+    f.copy_within(s..2 * s, (ny + 1) * s);
+}
+
+#[cfg(test)]
+mod tests;
