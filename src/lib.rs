@@ -1,20 +1,36 @@
 //! # mlsm — a modified lattice spring model for size-dependent elastic waves
 //!
-//! Units throughout: **mm, µs, mg**. Force kN, stiffness kN/mm, stress GPa,
-//! velocity km/s (= mm/µs), angular frequency rad/µs, frequency MHz,
-//! inertia mg·mm².
+//! Liu, Fu, Tang, Kong & Xu (Acta Mechanica, 2020): a 2D regular triangular lattice of mass
+//! nodes joined by normal and shear springs, with a rotational degree of freedom per node and an
+//! independent rotational inertia I (Eqs. 45–54), stepped by central differences.
 //!
-//! Module map (the numerical core does no I/O; only `cli` and `io` touch
-//! files, the environment and exit codes):
+//! Units throughout: **mm, µs, mg**. Force kN, stiffness kN/mm (1 GPa·m = 1000 kN/mm), stress
+//! GPa, velocity km/s (= mm/µs), angular frequency rad/µs, frequency MHz, inertia mg·mm².
+//!
+//! Module map. The numerical core does no I/O; only [`cli`] and [`io`] touch files, the
+//! environment and exit codes.
+//! - [`lattice`]: geometry and topology of the lattice, built once.
+//! - [`sim`]: the force/leapfrog kernel, damping, sources, whole runs.
+//! - [`bloch`]: exact dispersion of the infinite lattice, the verification oracle.
+//! - [`config`]: raw TOML → validated [`config::Setup`]; presets; `--set` overrides.
 //! - [`optim`]: bounded Levenberg–Marquardt (pure numerics).
-//! - [`dakota`]: Dakota parameters/results file protocol and the deck subset (pure text in, text out).
+//! - [`dakota`]: Dakota parameters/results file protocol and the deck subset (text in, text out).
 //! - [`signal`]: spectra, arrival picking, regressions.
 //! - [`theory`]: modified couple stress theory, lattice long-wave relations, Rayleigh speed.
+//! - [`io`]: atomic writes, CSV, JSON, VTK.
+//! - [`cli`]: the `mlsm` command line.
 
+// Index loops over small fixed arrays read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
+
+pub mod bloch;
+pub mod cli;
+pub mod config;
 pub mod dakota;
+pub mod error;
+pub mod io;
+pub mod lattice;
 pub mod optim;
 pub mod signal;
-pub mod theory;
-pub mod bloch;
-pub mod lattice;
 pub mod sim;
+pub mod theory;

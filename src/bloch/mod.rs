@@ -234,7 +234,10 @@ impl LatticeParams {
                 best = (w, kx, ky);
             }
         }
-        OmegaMax { omega: best.0, k: (best.1, best.2) }
+        OmegaMax {
+            omega: best.0,
+            k: (best.1, best.2),
+        }
     }
 
     /// The leapfrog stability limit Δt_cr = 2/Ω_max (µs), Eq. 56.
@@ -266,7 +269,12 @@ impl LatticeParams {
         };
         let (c_p, c_s_relaxed) = speeds(relaxed);
         let (c_p_frozen, c_s_frozen) = speeds(uu);
-        LongWave { c_p, c_s_relaxed, c_s_frozen, c_p_frozen }
+        LongWave {
+            c_p,
+            c_s_relaxed,
+            c_s_frozen,
+            c_p_frozen,
+        }
     }
 
     /// ω(k) curves along a direction: `n` points from k = kmax/n to kmax (1/mm).
@@ -286,7 +294,13 @@ mod tests {
 
     /// Table 2 of the paper in the units of physics.md.
     pub(crate) fn table2() -> LatticeParams {
-        LatticeParams { d: 0.08, mass: 49.72, inertia: 0.04, kn: 77_890.0, ks: 15_580.0 }
+        LatticeParams {
+            d: 0.08,
+            mass: 49.72,
+            inertia: 0.04,
+            kn: 77_890.0,
+            ks: 15_580.0,
+        }
     }
 
     fn rel(a: f64, b: f64) -> f64 {
@@ -332,25 +346,54 @@ mod tests {
                 let w2 = p.frequencies(2.0 * k * a.cos(), 2.0 * k * a.sin())[branch] / (2.0 * k);
                 (4.0 * w1 - w2) / 3.0
             };
-            let relaxed = LatticeParams { inertia: 1e-6 * i0, ..base };
+            let relaxed = LatticeParams {
+                inertia: 1e-6 * i0,
+                ..base
+            };
             let (sp, ss) = (slope(&relaxed, 1e-4, 1), slope(&relaxed, 1e-4, 0));
-            assert!(rel(sp, lw.c_p) < 1e-8, "{deg}: relaxed cP {sp} vs {}", lw.c_p);
-            assert!(rel(ss, lw.c_s_relaxed) < 1e-8, "{deg}: relaxed cS {ss} vs {}", lw.c_s_relaxed);
-            let frozen = LatticeParams { inertia: 1e16 * i0, ..base };
+            assert!(
+                rel(sp, lw.c_p) < 1e-8,
+                "{deg}: relaxed cP {sp} vs {}",
+                lw.c_p
+            );
+            assert!(
+                rel(ss, lw.c_s_relaxed) < 1e-8,
+                "{deg}: relaxed cS {ss} vs {}",
+                lw.c_s_relaxed
+            );
+            let frozen = LatticeParams {
+                inertia: 1e16 * i0,
+                ..base
+            };
             // Branch 0 is now the optical mode (Ω_r ≈ 1e-6 rad/µs); the acoustic ones are 1 and 2.
             let (fp, fs) = (slope(&frozen, 1e-3, 2), slope(&frozen, 1e-3, 1));
-            assert!(rel(fp, lw.c_p) < 1e-8, "{deg}: frozen cP {fp} vs {}", lw.c_p);
-            assert!(rel(fs, lw.c_s_frozen) < 1e-8, "{deg}: frozen cS {fs} vs {}", lw.c_s_frozen);
+            assert!(
+                rel(fp, lw.c_p) < 1e-8,
+                "{deg}: frozen cP {fp} vs {}",
+                lw.c_p
+            );
+            assert!(
+                rel(fs, lw.c_s_frozen) < 1e-8,
+                "{deg}: frozen cS {fs} vs {}",
+                lw.c_s_frozen
+            );
         }
     }
 
     #[test]
     fn optical_frequency_at_gamma() {
         for inertia in [0.04, 0.4, 1e-3] {
-            let p = LatticeParams { inertia, ..table2() };
+            let p = LatticeParams {
+                inertia,
+                ..table2()
+            };
             let w = p.frequencies(0.0, 0.0);
             let expect = 3.0 * p.ks * p.d * p.d / inertia;
-            assert!(rel(w[2] * w[2], expect) < 1e-12, "{} vs {expect}", w[2] * w[2]);
+            assert!(
+                rel(w[2] * w[2], expect) < 1e-12,
+                "{} vs {expect}",
+                w[2] * w[2]
+            );
             assert!(w[0].abs() < 1e-12 && w[1].abs() < 1e-12);
         }
     }
@@ -370,7 +413,11 @@ mod tests {
             ((om.k.0 - m_point * a.cos()).powi(2) + (om.k.1 - m_point * a.sin()).powi(2)).sqrt()
                 < 1e-6 * m_point
         });
-        assert!(near_m || (kmag - m_point).abs() < 1e-6 * m_point, "k = {:?}", om.k);
+        assert!(
+            near_m || (kmag - m_point).abs() < 1e-6 * m_point,
+            "k = {:?}",
+            om.k
+        );
     }
 
     #[test]

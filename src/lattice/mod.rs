@@ -100,12 +100,28 @@ impl Lattice {
                 let half = (radius / d + INSIDE_TOL).floor() as usize;
                 let ny = top + 1;
                 // The top row (j = top) must be unshifted so that a node sits at x = 0.
-                (2 * half + 1, ny, -(half as f64) * d, -(top as f64) * h, top % 2, false, Some(top))
+                (
+                    2 * half + 1,
+                    ny,
+                    -(half as f64) * d,
+                    -(top as f64) * h,
+                    top % 2,
+                    false,
+                    Some(top),
+                )
             }
             Domain::Rectangle { width, height } => {
                 let top = (height / h + INSIDE_TOL).floor() as usize;
                 let half = (0.5 * width / d + INSIDE_TOL).floor() as usize;
-                (2 * half + 1, top + 1, -(half as f64) * d, -(top as f64) * h, top % 2, false, Some(top))
+                (
+                    2 * half + 1,
+                    top + 1,
+                    -(half as f64) * d,
+                    -(top as f64) * h,
+                    top % 2,
+                    false,
+                    Some(top),
+                )
             }
             Domain::Periodic { nx, ny } => (nx, ny, 0.0, 0.0, 0, true, None),
         };
@@ -171,7 +187,10 @@ impl Lattice {
     /// Grid coordinates (i, j) of a padded index; ghosts give i or j outside the real range.
     #[inline]
     pub fn coords(&self, p: usize) -> (isize, isize) {
-        ((p % self.stride) as isize - 1, (p / self.stride) as isize - 1)
+        (
+            (p % self.stride) as isize - 1,
+            (p / self.stride) as isize - 1,
+        )
     }
 
     /// Whether row `j` (may be −1 or ny for ghosts) is shifted by d/2.
@@ -183,8 +202,15 @@ impl Lattice {
     /// Position (mm) of a padded index.
     pub fn position(&self, p: usize) -> (f64, f64) {
         let (i, j) = self.coords(p);
-        let shift = if self.row_shifted(j) { 0.5 * self.d } else { 0.0 };
-        (self.x0 + i as f64 * self.d + shift, self.y0 + j as f64 * self.row_spacing())
+        let shift = if self.row_shifted(j) {
+            0.5 * self.d
+        } else {
+            0.0
+        };
+        (
+            self.x0 + i as f64 * self.d + shift,
+            self.y0 + j as f64 * self.row_spacing(),
+        )
     }
 
     /// Offsets (in padded index units) to the six neighbours of a node in a row of the given
@@ -213,7 +239,10 @@ impl Lattice {
 
     /// Number of bonds (each counted once).
     pub fn bond_count(&self) -> usize {
-        self.nodes.iter().map(|&p| (self.mask[p] & 0b111).count_ones() as usize).sum()
+        self.nodes
+            .iter()
+            .map(|&p| (self.mask[p] & 0b111).count_ones() as usize)
+            .sum()
     }
 
     /// Whether the node at `p` has all six bonds.
@@ -256,7 +285,11 @@ impl Lattice {
             if j < 0 || j >= self.ny as isize {
                 continue;
             }
-            let shift = if self.row_shifted(j) { 0.5 * self.d } else { 0.0 };
+            let shift = if self.row_shifted(j) {
+                0.5 * self.d
+            } else {
+                0.0
+            };
             let ic = ((x - self.x0 - shift) / self.d).round() as isize;
             for i in (ic - 1)..=(ic + 1) {
                 if i < 0 || i >= self.nx as isize {
@@ -273,7 +306,8 @@ impl Lattice {
                 }
             }
         }
-        best.filter(|(r2, _)| r2.sqrt() <= 0.5 * self.d * (1.0 + 1e-9)).map(|(_, p)| p)
+        best.filter(|(r2, _)| r2.sqrt() <= 0.5 * self.d * (1.0 + 1e-9))
+            .map(|(_, p)| p)
     }
 
     /// The bond angle of direction `b` in radians.

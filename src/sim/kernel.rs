@@ -74,9 +74,30 @@ fn node_forces(
 ) -> (f64, f64, f64) {
     const C: f64 = SQRT3_2;
     let hd = k.hd;
-    let dx = [uxi - nx[0], uxi - nx[1], uxi - nx[2], uxi - nx[3], uxi - nx[4], uxi - nx[5]];
-    let dy = [uyi - ny[0], uyi - ny[1], uyi - ny[2], uyi - ny[3], uyi - ny[4], uyi - ny[5]];
-    let ts = [thi + nt[0], thi + nt[1], thi + nt[2], thi + nt[3], thi + nt[4], thi + nt[5]];
+    let dx = [
+        uxi - nx[0],
+        uxi - nx[1],
+        uxi - nx[2],
+        uxi - nx[3],
+        uxi - nx[4],
+        uxi - nx[5],
+    ];
+    let dy = [
+        uyi - ny[0],
+        uyi - ny[1],
+        uyi - ny[2],
+        uyi - ny[3],
+        uyi - ny[4],
+        uyi - ny[5],
+    ];
+    let ts = [
+        thi + nt[0],
+        thi + nt[1],
+        thi + nt[2],
+        thi + nt[3],
+        thi + nt[4],
+        thi + nt[5],
+    ];
     let un0 = w[0] * dx[0];
     let us0 = w[0] * (dy[0] + hd * ts[0]);
     let un1 = w[1] * (0.5 * dx[1] + C * dy[1]);
@@ -108,7 +129,11 @@ fn advance<const DAMPED: bool>(
     dtm: f64,
     decay: f64,
 ) -> (f64, f64) {
-    let g = if DAMPED { g * (1.0 - k.zeta * sgn(g) * sgn(v + 0.5 * g * dtm)) } else { g };
+    let g = if DAMPED {
+        g * (1.0 - k.zeta * sgn(g) * sgn(v + 0.5 * g * dtm))
+    } else {
+        g
+    };
     let v = (v + g * dtm) * decay;
     (v, u + v * k.dt)
 }
@@ -141,12 +166,74 @@ pub fn interior_run<'a, const DAMPED: bool>(
     let dtm = &inp.dtm[a..][..n];
     let dti = &inp.dti[a..][..n];
     let dec = &inp.decay[a..][..n];
-    let vx = &mut out.vx[la..][..n];
-    let vy = &mut out.vy[la..][..n];
-    let vw = &mut out.w[la..][..n];
-    let ox = &mut out.ux[la..][..n];
-    let oy = &mut out.uy[la..][..n];
-    let ot = &mut out.th[la..][..n];
+    interior_kernel::<DAMPED>(
+        k,
+        [cx, cy, ct],
+        [x0, x1, x2, x3, x4, x5],
+        [y0, y1, y2, y3, y4, y5],
+        [t0, t1, t2, t3, t4, t5],
+        [dtm, dti, dec],
+        &mut out.vx[la..][..n],
+        &mut out.vy[la..][..n],
+        &mut out.w[la..][..n],
+        &mut out.ux[la..][..n],
+        &mut out.uy[la..][..n],
+        &mut out.th[la..][..n],
+    );
+}
+
+/// The vectorisable loop. The outputs are separate `&mut` arguments so that the compiler knows
+/// they alias nothing (a struct of slices loses that), which is what lets it vectorise.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn interior_kernel<const DAMPED: bool>(
+    k: &KernelConsts,
+    c: [&[f64]; 3],
+    x: [&[f64]; 6],
+    y: [&[f64]; 6],
+    t: [&[f64]; 6],
+    coef: [&[f64]; 3],
+    vx: &mut [f64],
+    vy: &mut [f64],
+    vw: &mut [f64],
+    ox: &mut [f64],
+    oy: &mut [f64],
+    ot: &mut [f64],
+) {
+    let n = vx.len();
+    let (cx, cy, ct) = (&c[0][..n], &c[1][..n], &c[2][..n]);
+    let (x0, x1, x2, x3, x4, x5) = (
+        &x[0][..n],
+        &x[1][..n],
+        &x[2][..n],
+        &x[3][..n],
+        &x[4][..n],
+        &x[5][..n],
+    );
+    let (y0, y1, y2, y3, y4, y5) = (
+        &y[0][..n],
+        &y[1][..n],
+        &y[2][..n],
+        &y[3][..n],
+        &y[4][..n],
+        &y[5][..n],
+    );
+    let (t0, t1, t2, t3, t4, t5) = (
+        &t[0][..n],
+        &t[1][..n],
+        &t[2][..n],
+        &t[3][..n],
+        &t[4][..n],
+        &t[5][..n],
+    );
+    let (dtm, dti, dec) = (&coef[0][..n], &coef[1][..n], &coef[2][..n]);
+    let (vy, vw, ox, oy, ot) = (
+        &mut vy[..n],
+        &mut vw[..n],
+        &mut ox[..n],
+        &mut oy[..n],
+        &mut ot[..n],
+    );
     const ONES: [f64; 6] = [1.0; 6];
     for i in 0..n {
         let (fx, fy, m) = node_forces(
@@ -192,9 +279,12 @@ pub fn boundary_node<const DAMPED: bool>(
     }
     let (fx, fy, m) = node_forces(k, inp.ux[p], inp.uy[p], inp.th[p], &nx, &ny, &nt, &w);
     let fy = fy + fy_extra;
-    (out.vx[lp], out.ux[lp]) = advance::<DAMPED>(k, fx, out.vx[lp], inp.ux[p], inp.dtm[p], inp.decay[p]);
-    (out.vy[lp], out.uy[lp]) = advance::<DAMPED>(k, fy, out.vy[lp], inp.uy[p], inp.dtm[p], inp.decay[p]);
-    (out.w[lp], out.th[lp]) = advance::<DAMPED>(k, m, out.w[lp], inp.th[p], inp.dti[p], inp.decay[p]);
+    (out.vx[lp], out.ux[lp]) =
+        advance::<DAMPED>(k, fx, out.vx[lp], inp.ux[p], inp.dtm[p], inp.decay[p]);
+    (out.vy[lp], out.uy[lp]) =
+        advance::<DAMPED>(k, fy, out.vy[lp], inp.uy[p], inp.dtm[p], inp.decay[p]);
+    (out.w[lp], out.th[lp]) =
+        advance::<DAMPED>(k, m, out.w[lp], inp.th[p], inp.dti[p], inp.decay[p]);
 }
 
 /// The forces and moment on node `p` from the current displacements (no damping); used by

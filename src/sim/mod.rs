@@ -12,6 +12,7 @@
 //! periodic box refreshes its ghost rows and columns after every step.
 
 pub mod kernel;
+pub mod run;
 pub mod source;
 
 use rayon::prelude::*;
@@ -132,8 +133,11 @@ impl Simulation {
         let mut dtm = vec![0.0; total];
         let mut dti = vec![0.0; total];
         let mut decay = vec![1.0; total];
-        let fixed: Vec<usize> =
-            if spec.edge == EdgeCondition::Fixed { lat.outer_boundary() } else { Vec::new() };
+        let fixed: Vec<usize> = if spec.edge == EdgeCondition::Fixed {
+            lat.outer_boundary()
+        } else {
+            Vec::new()
+        };
         for &p in &lat.nodes {
             dtm[p] = dt / spec.mass[p];
             dti[p] = dt / spec.inertia[p];
@@ -151,8 +155,10 @@ impl Simulation {
             dtm[p] = 0.0;
             dti[p] = 0.0;
         }
-        let force_node =
-            spec.source.filter(|s| s.mode == SourceMode::Force).map(|s| s.node);
+        let force_node = spec
+            .source
+            .filter(|s| s.mode == SourceMode::Force)
+            .map(|s| s.node);
         let mut runs = Vec::new();
         let mut row_runs = Vec::with_capacity(lat.ny);
         for j in 0..lat.ny {
@@ -171,7 +177,11 @@ impl Simulation {
                         if let Some(r) = cur.take() {
                             runs.push(r);
                         }
-                        cur = Some(Run { start: p, len: 1, interior: int });
+                        cur = Some(Run {
+                            start: p,
+                            len: 1,
+                            interior: int,
+                        });
                     }
                     (None, _) => {
                         if let Some(r) = cur.take() {
@@ -347,7 +357,14 @@ impl Simulation {
             .zip(self.nt[body].par_chunks_mut(chunk))
             .enumerate()
             .for_each(|(c, (((((vx, vy), w), ux), uy), th))| {
-                let mut out = RowOut { vx, vy, w, ux, uy, th };
+                let mut out = RowOut {
+                    vx,
+                    vy,
+                    w,
+                    ux,
+                    uy,
+                    th,
+                };
                 let j0 = c * ROWS_PER_TASK;
                 let j1 = (j0 + ROWS_PER_TASK).min(nrows);
                 if damped {
@@ -428,7 +445,8 @@ impl Simulation {
         self.prev_v[2].copy_from_slice(&self.w);
         self.step();
         // After the swap, (nx, ny, nt) hold u_n and (ux, uy, th) hold u_{n+1}.
-        let potential = self.bond_bilinear(&self.nx, &self.ny, &self.nt, &self.nx, &self.ny, &self.nt);
+        let potential =
+            self.bond_bilinear(&self.nx, &self.ny, &self.nt, &self.nx, &self.ny, &self.nt);
         let cross = self.bond_bilinear(&self.nx, &self.ny, &self.nt, &self.ux, &self.uy, &self.th);
         let (mut kt, mut kr, mut half) = (0.0, 0.0, 0.0);
         for &p in &self.lattice.nodes {
@@ -452,9 +470,10 @@ impl Simulation {
 
     /// Whether every degree of freedom is finite.
     pub fn is_finite(&self) -> bool {
-        self.lattice.nodes.iter().all(|&p| {
-            self.ux[p].is_finite() && self.uy[p].is_finite() && self.th[p].is_finite()
-        })
+        self.lattice
+            .nodes
+            .iter()
+            .all(|&p| self.ux[p].is_finite() && self.uy[p].is_finite() && self.th[p].is_finite())
     }
 
     /// Largest |u| over all nodes (mm).
@@ -488,10 +507,22 @@ impl SweepCtx<'_> {
             let (r0, r1) = self.row_runs[j];
             for run in &self.runs[r0..r1] {
                 if run.interior {
-                    interior_run::<DAMPED>(&self.k, inp, out, run.start, run.start - base, run.len, off);
+                    interior_run::<DAMPED>(
+                        &self.k,
+                        inp,
+                        out,
+                        run.start,
+                        run.start - base,
+                        run.len,
+                        off,
+                    );
                 } else {
                     for p in run.start..run.start + run.len {
-                        let extra = if p == self.force_node { self.fy_extra } else { 0.0 };
+                        let extra = if p == self.force_node {
+                            self.fy_extra
+                        } else {
+                            0.0
+                        };
                         boundary_node::<DAMPED>(&self.k, inp, out, p, p - base, off, extra);
                     }
                 }
@@ -501,7 +532,13 @@ impl SweepCtx<'_> {
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn rows_avx2<const DAMPED: bool>(&self, inp: &Inputs, out: &mut RowOut, j0: usize, j1: usize) {
+    unsafe fn rows_avx2<const DAMPED: bool>(
+        &self,
+        inp: &Inputs,
+        out: &mut RowOut,
+        j0: usize,
+        j1: usize,
+    ) {
         self.rows_body::<DAMPED>(inp, out, j0, j1)
     }
 

@@ -17,8 +17,18 @@ use std::f64::consts::PI;
 /// The time function of a source.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Wavelet {
-    Ricker { amplitude: f64, frequency: f64, period: f64, delay: f64 },
-    Cosine { amplitude: f64, frequency: f64, period: f64, delay: f64 },
+    Ricker {
+        amplitude: f64,
+        frequency: f64,
+        period: f64,
+        delay: f64,
+    },
+    Cosine {
+        amplitude: f64,
+        frequency: f64,
+        period: f64,
+        delay: f64,
+    },
 }
 
 /// What the wavelet prescribes.
@@ -42,12 +52,22 @@ impl Wavelet {
     /// The wavelet at time `t` (µs); `None` once a cosine source has been released.
     pub fn value(&self, t: f64) -> Option<f64> {
         match *self {
-            Wavelet::Ricker { amplitude, frequency, period, delay } => {
+            Wavelet::Ricker {
+                amplitude,
+                frequency,
+                period,
+                delay,
+            } => {
                 let tau = t - delay - 0.5 * period;
                 let a = PI * PI * frequency * frequency * tau * tau;
                 Some(-amplitude * (1.0 - 2.0 * a) * (-a).exp())
             }
-            Wavelet::Cosine { amplitude, frequency, period, delay } => {
+            Wavelet::Cosine {
+                amplitude,
+                frequency,
+                period,
+                delay,
+            } => {
                 let tl = t - delay;
                 if tl < 0.0 {
                     Some(0.0)
@@ -91,7 +111,12 @@ mod tests {
 
     #[test]
     fn paper_ricker_starts_at_a_third_of_a0() {
-        let w = Wavelet::Ricker { amplitude: 1.0, frequency: 2.0, period: 0.5, delay: 0.0 };
+        let w = Wavelet::Ricker {
+            amplitude: 1.0,
+            frequency: 2.0,
+            period: 0.5,
+            delay: 0.0,
+        };
         // −(1 − 2·π²/4)·exp(−π²/4) = 0.33317…
         let expect = -(1.0 - 2.0 * PI * PI / 4.0) * (-PI * PI / 4.0).exp();
         assert!((w.value(0.0).unwrap() - expect).abs() < 1e-15);
@@ -102,7 +127,12 @@ mod tests {
 
     #[test]
     fn cosine_is_released_after_half_period() {
-        let w = Wavelet::Cosine { amplitude: 2.0, frequency: 2.0, period: 0.5, delay: 0.1 };
+        let w = Wavelet::Cosine {
+            amplitude: 2.0,
+            frequency: 2.0,
+            period: 0.5,
+            delay: 0.1,
+        };
         assert_eq!(w.value(0.05), Some(0.0));
         assert_eq!(w.value(0.1), Some(-2.0));
         assert!(w.value(0.35).is_some());

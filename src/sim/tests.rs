@@ -13,7 +13,13 @@ const KN: f64 = 77_890.0;
 const KS: f64 = 15_580.0;
 
 fn params() -> LatticeParams {
-    LatticeParams { d: D, mass: M, inertia: I, kn: KN, ks: KS }
+    LatticeParams {
+        d: D,
+        mass: M,
+        inertia: I,
+        kn: KN,
+        ks: KS,
+    }
 }
 
 fn spec(domain: Domain, edge: EdgeCondition, dt: f64, zeta: f64) -> ModelSpec {
@@ -100,7 +106,9 @@ fn bloch_mode_frequency_error(p: i64, q: i64, branch: usize) -> f64 {
     });
     // Record the component with the largest amplitude at one node.
     let node = sim.lattice.index(5, 7);
-    let comp = (0..3).max_by(|&a, &b| v[a].norm().total_cmp(&v[b].norm())).unwrap();
+    let comp = (0..3)
+        .max_by(|&a, &b| v[a].norm().total_cmp(&v[b].norm()))
+        .unwrap();
     let read = |s: &Simulation| [s.ux[node], s.uy[node], s.th[node]][comp];
     let mut series = vec![read(&sim)];
     for _ in 0..4000 {
@@ -123,14 +131,20 @@ fn single_bloch_modes_oscillate_at_the_leapfrog_frequency() {
         for branch in 0..3 {
             let err = bloch_mode_frequency_error(p, q, branch);
             eprintln!("Bloch mode k=({p},{q}) branch {branch}: relative frequency error {err:e}");
-            assert!(err <= 1e-9, "k=({p},{q}) branch {branch}: relative error {err:e}");
+            assert!(
+                err <= 1e-9,
+                "k=({p},{q}) branch {branch}: relative error {err:e}"
+            );
         }
     }
 }
 
 fn energy_run(edge: EdgeCondition, dt: f64, steps: usize) -> (f64, f64, f64) {
     let mut sim = Simulation::new(spec(
-        Domain::Rectangle { width: 1.6, height: 1.2 },
+        Domain::Rectangle {
+            width: 1.6,
+            height: 1.2,
+        },
         edge,
         dt,
         0.0,
@@ -180,7 +194,10 @@ fn energy_is_conserved_over_100k_steps() {
             assert!(band <= bound, "{edge:?} dt={dt}: band {band:e} > {bound:e}");
             // The exact leapfrog invariant only accumulates rounding: ~1e-16 per step, random
             // walk over 1e5 steps; 1e-11 leaves a wide margin yet catches any real drift.
-            assert!(shadow_dev <= 1e-11, "{edge:?} dt={dt}: shadow drift {shadow_dev:e}");
+            assert!(
+                shadow_dev <= 1e-11,
+                "{edge:?} dt={dt}: shadow drift {shadow_dev:e}"
+            );
         }
     }
 }
@@ -198,7 +215,14 @@ fn stability_limit_is_sharp() {
             0.0,
         ));
         sim.set_state(|x, y| {
-            ([1e-3 * rng_free(x, y, 1), 1e-3 * rng_free(x, y, 2), 1e-2 * rng_free(x, y, 3)], [0.0; 3])
+            (
+                [
+                    1e-3 * rng_free(x, y, 1),
+                    1e-3 * rng_free(x, y, 2),
+                    1e-2 * rng_free(x, y, 3),
+                ],
+                [0.0; 3],
+            )
         });
         let a0 = sim.max_displacement();
         let mut amax = 0.0f64;
@@ -218,14 +242,24 @@ fn stability_limit_is_sharp() {
 fn paper_source(sim_lat: &Lattice) -> Source {
     Source {
         node: sim_lat.nearest_node(0.0, 0.0).unwrap(),
-        wavelet: Wavelet::Ricker { amplitude: 1e-3, frequency: 2.0, period: 0.5, delay: 0.0 },
+        wavelet: Wavelet::Ricker {
+            amplitude: 1e-3,
+            frequency: 2.0,
+            period: 0.5,
+            delay: 0.0,
+        },
         mode: SourceMode::Displacement,
     }
 }
 
 #[test]
 fn full_damping_freezes_everything_but_the_source() {
-    let mut sp = spec(Domain::HalfDisc { radius: 2.0 }, EdgeCondition::Free, 0.01, 1.0);
+    let mut sp = spec(
+        Domain::HalfDisc { radius: 2.0 },
+        EdgeCondition::Free,
+        0.01,
+        1.0,
+    );
     sp.source = Some(paper_source(&sp.lattice));
     let src = sp.source.unwrap().node;
     let mut sim = Simulation::new(sp);
@@ -235,7 +269,11 @@ fn full_damping_freezes_everything_but_the_source() {
     assert!(sim.uy[src] != 0.0);
     for &p in &sim.lattice.nodes {
         if p != src {
-            assert_eq!((sim.ux[p], sim.uy[p], sim.th[p]), (0.0, 0.0, 0.0), "node {p} moved");
+            assert_eq!(
+                (sim.ux[p], sim.uy[p], sim.th[p]),
+                (0.0, 0.0, 0.0),
+                "node {p} moved"
+            );
         }
     }
 }
@@ -243,7 +281,10 @@ fn full_damping_freezes_everything_but_the_source() {
 fn run_arrays(zeta: f64, kernel: DampingKernel, threads: usize, baseline: bool) -> Vec<u64> {
     let mut sp = spec(
         Domain::HalfDisc { radius: 2.0 },
-        EdgeCondition::Absorbing { width: 0.5, strength: 5.0 },
+        EdgeCondition::Absorbing {
+            width: 0.5,
+            strength: 5.0,
+        },
         0.01,
         zeta,
     );
@@ -253,7 +294,10 @@ fn run_arrays(zeta: f64, kernel: DampingKernel, threads: usize, baseline: bool) 
     if baseline {
         sim.simd = Simd::Baseline;
     }
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
     pool.install(|| {
         for _ in 0..400 {
             sim.step();

@@ -1,0 +1,184 @@
+//! The command line: the only module that touches argv, the environment, files and exit codes.
+//!
+//! Exit codes: 0 success; 1 an operational error (I/O, a failed external program);
+//! 2 bad input (usage, configuration, a parameters file); 3 a physical failure of the model
+//! (instability, non-finite state).
+
+mod bench;
+mod bloch;
+mod run;
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+use anyhow::Result;
+use clap::{Args, Parser, Subcommand};
+
+use crate::config::{self, Setup};
+use crate::error::{ConfigError, PhysicalFailure};
+
+/// Exit code for bad input.
+pub const EXIT_INPUT: i32 = 2;
+/// Exit code for a physical failure.
+pub const EXIT_PHYSICAL: i32 = 3;
+
+#[derive(Parser, Debug)]
+#[command(name = "mlsm", version, about = "Modified lattice spring model for size-dependent elastic waves", long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Run a simulation and write traces.csv, run.json, the effective config and snapshots.
+    Run(run::RunArgs),
+    /// Exact lattice dispersion (Bloch analysis): frequencies, summary or ω(k) curves.
+    Bloch(bloch::BlochArgs),
+    /// Print a preset as a commented TOML file to edit.
+    Config(ConfigArgs),
+    /// Benchmark the time-stepping kernel on the paper-size model.
+    Bench(bench::BenchArgs),
+}
+
+#[derive(Args, Debug)]
+struct ConfigArgs {
+    /// Preset to print (paper-table2, quick).
+    #[arg(long, default_value = "paper-table2")]
+    preset: String,
+    /// List the presets instead.
+    #[arg(long)]
+    list: bool,
+}
+
+/// Where a configuration comes from: a file, a preset, plus overrides.
+#[derive(Args, Debug, Clone)]
+pub struct ConfigSource {
+    /// Configuration file (TOML).
+    #[arg(value_name = "CONFIG", conflicts_with = "preset")]
+    pub config: Option<PathBuf>,
+    /// Use an embedded preset instead of a file (see `mlsm config --list`).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Override a key, e.g. `--set damping.zeta=0.2` (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub overrides: Vec<String>,
+}
+
+impl ConfigSource {
+    /// Read, override and validate. Defaults to the paper preset when neither is given.
+    pub fn load(&self, default_preset: &str) -> Result<Setup> {
+        let (text, name) = match (&self.config, &self.preset) {
+            (Some(path), _) => {
+                let text = std::fs::read_to_string(path).map_err(|e| {
+                    InputError(format!("cannot read config {}: {e}", path.display()))
+                })?;
+                (text, path.display().to_string())
+            }
+            (None, Some(p)) => (
+                config::preset_text(p).map_err(input)?.to_string(),
+                format!("preset {p}"),
+            ),
+            (None, None) => (
+                config::preset_text(default_preset)
+                    .map_err(input)?
+                    .to_string(),
+                format!("preset {default_preset}"),
+            ),
+        };
+        config::load(&text, &name, &self.overrides).map_err(input)
+    }
+}
+
+/// Thread-count options shared by the commands that compute.
+#[derive(Args, Debug, Clone)]
+pub struct ThreadArgs {
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, env = "MLSM_THREADS")]
+    pub threads: Option<usize>,
+}
+
+impl ThreadArgs {
+    pub fn install(&self) -> Result<()> {
+        if let Some(n) = self.threads {
+            if n == 0 {
+                return Err(InputError("--threads / MLSM_THREADS must be ≥ 1".into()).into());
+            }
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build_global()
+                .ok();
+        }
+        Ok(())
+    }
+}
+
+/// An error caused by the user's input (exit code 2).
+#[derive(Debug)]
+pub struct InputError(pub String);
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for InputError {}
+
+fn input(e: ConfigError) -> anyhow::Error {
+    InputError(e.to_string()).into()
+}
+
+/// Whether progress bars may be shown.
+pub fn progress_allowed(quiet: bool) -> bool {
+    !quiet && std::io::stderr().is_terminal()
+}
+
+/// Parse argv, run, and map errors to exit codes with their cause chain on stderr.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { EXIT_INPUT } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let result = match cli.command {
+        Command::Run(a) => run::run(a),
+        Command::Bloch(a) => bloch::run(a),
+        Command::Config(a) => config_cmd(a),
+        Command::Bench(a) => bench::run(a),
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            eprint!("error: {e}");
+            for cause in e.chain().skip(1) {
+                eprint!(": {cause}");
+            }
+            eprintln!();
+            if e.downcast_ref::<InputError>().is_some() {
+                EXIT_INPUT
+            } else if e.downcast_ref::<PhysicalFailure>().is_some() {
+                EXIT_PHYSICAL
+            } else {
+                1
+            }
+        }
+    }
+}
+
+fn config_cmd(a: ConfigArgs) -> Result<()> {
+    if a.list {
+        for (name, text) in config::PRESETS {
+            let first = text
+                .lines()
+                .next()
+                .unwrap_or("")
+                .trim_start_matches("# mlsm configuration: ");
+            println!("{name}\t{first}");
+        }
+        return Ok(());
+    }
+    print!("{}", config::preset_text(&a.preset).map_err(input)?);
+    Ok(())
+}

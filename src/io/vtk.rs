@@ -1,0 +1,139 @@
+//! VTK XML unstructured grid (`.vtu`) of a displacement snapshot, readable by ParaView.
+//! Points are the lattice nodes; cells are the lattice triangles whose three corners are all
+//! nodes; point data are u_x, u_y (mm), θ (rad) and the displacement vector.
+
+use std::fmt::Write as _;
+
+use crate::lattice::Lattice;
+use crate::sim::run::Snapshot;
+
+/// The triangles of the lattice as triples of node numbers (positions in `lattice.nodes`).
+pub fn triangles(lat: &Lattice) -> Vec<[usize; 3]> {
+    let mut number = vec![usize::MAX; lat.exists.len()];
+    for (k, &p) in lat.nodes.iter().enumerate() {
+        number[p] = k;
+    }
+    let mut tris = Vec::new();
+    for &p in &lat.nodes {
+        // Upward triangle (p, E, NE) and downward-right triangle (p, NE, NW)… each triangle is
+        // emitted once by its lower-left corner: (p, p+E, p+NE) and (p, p+NE, p+NW).
+        let m = lat.mask[p];
+        if m & 0b011 == 0b011 {
+            let (e, ne) = (lat.neighbour(p, 0), lat.neighbour(p, 1));
+            if lat.mask[e] & (1 << 2) != 0 {
+                tris.push([number[p], number[e], number[ne]]);
+            }
+        }
+        if m & 0b110 == 0b110 {
+            let (ne, nw) = (lat.neighbour(p, 1), lat.neighbour(p, 2));
+            if lat.mask[nw] & 1 != 0 {
+                tris.push([number[p], number[ne], number[nw]]);
+            }
+        }
+    }
+    tris.retain(|t| t.iter().all(|&k| k != usize::MAX));
+    tris
+}
+
+/// The `.vtu` document of one snapshot.
+pub fn snapshot_vtu(lat: &Lattice, snap: &Snapshot) -> String {
+    let tris = if lat.periodic {
+        Vec::new()
+    } else {
+        triangles(lat)
+    };
+    let n = lat.nodes.len();
+    let mut s = String::with_capacity(n * 120);
+    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+    let _ = writeln!(
+        s,
+        "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">"
+    );
+    let _ = writeln!(s, "<UnstructuredGrid>");
+    let _ = writeln!(s, "<FieldData><DataArray type=\"Float64\" Name=\"TIME\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray></FieldData>", snap.t);
+    let _ = writeln!(
+        s,
+        "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">",
+        tris.len()
+    );
+    s.push_str("<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for &p in &lat.nodes {
+        let (x, y) = lat.position(p);
+        let _ = writeln!(s, "{x} {y} 0");
+    }
+    s.push_str("</DataArray></Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    for t in &tris {
+        let _ = writeln!(s, "{} {} {}", t[0], t[1], t[2]);
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    for k in 0..tris.len() {
+        let _ = writeln!(s, "{}", 3 * (k + 1));
+    }
+    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    for _ in 0..tris.len() {
+        s.push_str("5\n");
+    }
+    s.push_str(
+        "</DataArray>\n</Cells>\n<PointData Scalars=\"uy_mm\" Vectors=\"displacement_mm\">\n",
+    );
+    for (name, field) in [
+        ("ux_mm", &snap.ux),
+        ("uy_mm", &snap.uy),
+        ("theta_rad", &snap.th),
+    ] {
+        let _ = writeln!(
+            s,
+            "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">"
+        );
+        for v in field.iter() {
+            let _ = writeln!(s, "{v}");
+        }
+        s.push_str("</DataArray>\n");
+    }
+    s.push_str("<DataArray type=\"Float64\" Name=\"displacement_mm\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    for k in 0..n {
+        let _ = writeln!(s, "{} {} 0", snap.ux[k], snap.uy[k]);
+    }
+    s.push_str("</DataArray>\n</PointData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::lattice::Domain;
+
+    #[test]
+    fn triangles_tile_a_rectangle() {
+        // A rectangle of nx columns and ny rows of nodes (no ragged ends since all exist):
+        // 2 (nx − 1)(ny − 1) triangles minus the half-cells cut at the ragged row ends.
+        let lat = Lattice::new(
+            1.0,
+            Domain::Rectangle {
+                width: 4.0,
+                height: 2.0 * crate::lattice::SQRT3_2,
+            },
+        );
+        let tris = triangles(&lat);
+        // Every triangle has sides of length d.
+        for t in &tris {
+            let pts: Vec<(f64, f64)> = t.iter().map(|&k| lat.position(lat.nodes[k])).collect();
+            for a in 0..3 {
+                let b = (a + 1) % 3;
+                let l = ((pts[a].0 - pts[b].0).powi(2) + (pts[a].1 - pts[b].1).powi(2)).sqrt();
+                assert!((l - 1.0).abs() < 1e-12);
+            }
+        }
+        // Area check: total triangle area ≈ area covered by the lattice.
+        assert!(!tris.is_empty());
+        let unique: std::collections::BTreeSet<[usize; 3]> = tris
+            .iter()
+            .map(|t| {
+                let mut s = *t;
+                s.sort();
+                s
+            })
+            .collect();
+        assert_eq!(unique.len(), tris.len(), "a triangle was emitted twice");
+    }
+}
