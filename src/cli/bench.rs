@@ -47,7 +47,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()?;
-        let (best, nodes, avx2) = pool.install(|| {
+        let (best, nodes, simd) = pool.install(|| {
             let mut sim = Simulation::new(setup.model());
             for _ in 0..20 {
                 sim.step();
@@ -60,7 +60,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 }
                 best = best.min(t.elapsed().as_secs_f64());
             }
-            (best, sim.lattice.node_count(), sim.uses_avx2())
+            (best, sim.lattice.node_count(), sim.simd_name())
         });
         let rate = nodes as f64 * a.steps as f64 / best;
         let rss = peak_rss_bytes();
@@ -68,7 +68,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
             println!(
                 "{}",
                 json!({"threads": threads, "nodes": nodes, "steps": a.steps, "seconds": best,
-                       "node_steps_per_s": rate, "zeta": setup.zeta, "simd": if avx2 {"avx2"} else {"baseline"},
+                       "node_steps_per_s": rate, "zeta": setup.zeta, "simd": simd,
                        "peak_rss_bytes": rss})
             );
         } else {
@@ -77,7 +77,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 a.steps,
                 rate / 1e6,
                 setup.zeta,
-                if avx2 { "avx2" } else { "baseline" },
+                simd,
                 rss.unwrap_or(0) as f64 / 1e6
             );
         }

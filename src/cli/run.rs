@@ -133,7 +133,7 @@ fn run_json(setup: &Setup, out: &RunOutput) -> String {
         "wall_time_s": s.wall_s,
         "stepping_time_s": s.stepping_s,
         "node_steps_per_s": s.node_steps_per_s,
-        "simd": if s.avx2 { "avx2" } else { "baseline" },
+        "simd": s.simd,
         "threads": rayon::current_num_threads(),
         "peak_rss_bytes": io::peak_rss_bytes(),
         "trace_bytes": out.traces.bytes(),

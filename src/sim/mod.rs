@@ -109,13 +109,22 @@ enum Simd {
     Baseline,
     #[cfg(target_arch = "x86_64")]
     Avx2,
+    #[cfg(target_arch = "x86_64")]
+    Avx512,
 }
 
 fn detect_simd() -> Simd {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::env::var_os("MLSM_NO_SIMD").is_none() && std::is_x86_feature_detected!("avx2") {
-            return Simd::Avx2;
+        if std::env::var_os("MLSM_NO_SIMD").is_none() {
+            if std::env::var_os("MLSM_NO_AVX512").is_none()
+                && std::is_x86_feature_detected!("avx512f")
+            {
+                return Simd::Avx512;
+            }
+            if std::is_x86_feature_detected!("avx2") {
+                return Simd::Avx2;
+            }
         }
     }
     Simd::Baseline
@@ -257,9 +266,27 @@ impl Simulation {
         self.step as f64 * self.consts.dt
     }
 
-    /// Whether the rows are swept with AVX2 code (runtime detection; same results either way).
-    pub fn uses_avx2(&self) -> bool {
-        self.simd != Simd::Baseline
+    /// The instruction set the rows are swept with (runtime detection; same results either way).
+    pub fn simd_name(&self) -> &'static str {
+        match self.simd {
+            Simd::Baseline => "baseline",
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx2 => "avx2",
+            #[cfg(target_arch = "x86_64")]
+            Simd::Avx512 => "avx512f",
+        }
+    }
+
+    /// Use the given instruction set (for tests comparing variants bit for bit).
+    #[doc(hidden)]
+    pub fn force_simd(&mut self, name: &str) {
+        self.simd = match name {
+            #[cfg(target_arch = "x86_64")]
+            "avx2" if std::is_x86_feature_detected!("avx2") => Simd::Avx2,
+            #[cfg(target_arch = "x86_64")]
+            "avx512f" if std::is_x86_feature_detected!("avx512f") => Simd::Avx512,
+            _ => Simd::Baseline,
+        };
     }
 
     /// Set the state from a function of position: returns (u_x, u_y, θ) and (v_x, v_y, ω) at
@@ -542,11 +569,26 @@ impl SweepCtx<'_> {
         self.rows_body::<DAMPED>(inp, out, j0, j1)
     }
 
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn rows_avx512<const DAMPED: bool>(
+        &self,
+        inp: &Inputs,
+        out: &mut RowOut,
+        j0: usize,
+        j1: usize,
+    ) {
+        self.rows_body::<DAMPED>(inp, out, j0, j1)
+    }
+
     fn rows<const DAMPED: bool>(&self, inp: &Inputs, out: &mut RowOut, j0: usize, j1: usize) {
         match self.simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: Simd::Avx2 is only chosen after runtime detection of AVX2.
             Simd::Avx2 => unsafe { self.rows_avx2::<DAMPED>(inp, out, j0, j1) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: Simd::Avx512 is only chosen after runtime detection of AVX-512F.
+            Simd::Avx512 => unsafe { self.rows_avx512::<DAMPED>(inp, out, j0, j1) },
             Simd::Baseline => self.rows_body::<DAMPED>(inp, out, j0, j1),
         }
     }

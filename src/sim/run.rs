@@ -67,7 +67,7 @@ pub struct RunStats {
     /// nodes × steps / stepping seconds.
     pub node_steps_per_s: f64,
     pub energy: Vec<EnergySample>,
-    pub avx2: bool,
+    pub simd: &'static str,
 }
 
 /// Everything a run produces.
@@ -140,7 +140,10 @@ pub fn execute(
         }
         take_snapshots(&sim, &mut pending, &mut snapshots);
         if (done % FINITE_CHECK_EVERY == 0 || done == setup.steps) && !sim.is_finite() {
-            return Err(PhysicalFailure::NonFinite { t_us: sim.time(), step: done });
+            return Err(PhysicalFailure::NonFinite {
+                t_us: sim.time(),
+                step: done,
+            });
         }
         if done % report_every == 0 {
             progress(done, setup.steps);
@@ -159,7 +162,7 @@ pub fn execute(
         stepping_s,
         node_steps_per_s: nodes as f64 * setup.steps as f64 / stepping_s.max(1e-12),
         energy,
-        avx2: sim.uses_avx2(),
+        simd: sim.simd_name(),
     };
     Ok(RunOutput {
         traces: Traces {

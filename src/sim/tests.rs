@@ -278,7 +278,7 @@ fn full_damping_freezes_everything_but_the_source() {
     }
 }
 
-fn run_arrays(zeta: f64, kernel: DampingKernel, threads: usize, baseline: bool) -> Vec<u64> {
+fn run_arrays(zeta: f64, kernel: DampingKernel, threads: usize, simd: Option<&str>) -> Vec<u64> {
     let mut sp = spec(
         Domain::HalfDisc { radius: 2.0 },
         EdgeCondition::Absorbing {
@@ -291,8 +291,8 @@ fn run_arrays(zeta: f64, kernel: DampingKernel, threads: usize, baseline: bool) 
     sp.source = Some(paper_source(&sp.lattice));
     let mut sim = Simulation::new(sp);
     sim.damping_kernel = kernel;
-    if baseline {
-        sim.simd = Simd::Baseline;
+    if let Some(name) = simd {
+        sim.force_simd(name);
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -311,17 +311,23 @@ fn run_arrays(zeta: f64, kernel: DampingKernel, threads: usize, baseline: bool) 
 
 #[test]
 fn zero_damping_equals_undamped_bit_for_bit() {
-    let undamped = run_arrays(0.0, DampingKernel::Auto, 1, false);
-    let damped_kernel = run_arrays(0.0, DampingKernel::AlwaysDamped, 1, false);
+    let undamped = run_arrays(0.0, DampingKernel::Auto, 1, None);
+    let damped_kernel = run_arrays(0.0, DampingKernel::AlwaysDamped, 1, None);
     assert!(undamped == damped_kernel);
     // And damping does change the result.
-    assert!(undamped != run_arrays(0.12, DampingKernel::Auto, 1, false));
+    assert!(undamped != run_arrays(0.12, DampingKernel::Auto, 1, None));
 }
 
 #[test]
 fn results_do_not_depend_on_threads_or_simd() {
-    let one = run_arrays(0.12, DampingKernel::Auto, 1, false);
-    assert!(one == run_arrays(0.12, DampingKernel::Auto, 2, false));
-    assert!(one == run_arrays(0.12, DampingKernel::Auto, 3, false));
-    assert!(one == run_arrays(0.12, DampingKernel::Auto, 1, true));
+    let one = run_arrays(0.12, DampingKernel::Auto, 1, None);
+    assert!(one == run_arrays(0.12, DampingKernel::Auto, 2, None));
+    assert!(one == run_arrays(0.12, DampingKernel::Auto, 3, None));
+    // Every instruction-set variant gives the same bits (no fused multiply-adds are used).
+    for simd in ["baseline", "avx2", "avx512f"] {
+        assert!(
+            one == run_arrays(0.12, DampingKernel::Auto, 1, Some(simd)),
+            "{simd}"
+        );
+    }
 }
