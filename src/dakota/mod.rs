@@ -1,1 +1,2 @@
 //! dakota: under construction.
+pub mod deck;

@@ -1,0 +1,94 @@
+//! # Dakota input-deck subset for the built-in NL2SOL fallback
+//!
+//! `mlsm calibrate DECK.in` reads the same decks that Dakota 6.24 runs. This
+//! module turns deck text into a validated [`CalibrationDeck`]; it does no
+//! I/O (the CLI reads the deck and the calibration data file and passes
+//! text in).
+//!
+//! ## Syntax (Dakota reference manual, "Input File Formatting")
+//! - six blocks: `environment`, `method`, `model`, `variables`,
+//!   `interface`, `responses`, each starting at its keyword and ending at
+//!   the next block keyword; `method`, `variables`, `interface` and
+//!   `responses` are required, each at most once (the fallback runs one
+//!   method on one model);
+//! - `#` comments, optional `=`, commas as separators, `'...'`/`"..."`
+//!   strings, trailing `\` continuations, case-insensitive keywords;
+//! - list abbreviations `N*value` and `L:S:U` / `L:U`;
+//! - keyword aliases from `dakota.input.nspec` (`cdv_initial_point`,
+//!   `least_squares_terms`, `tabular_graphics_data`, `method_pointer`,
+//!   `dir_tag`, `fd_gradient_step_size`, ...); abbreviations are rejected
+//!   (Dakota 6.24), except `analysis_driver`, used by Dakota's own examples.
+//!
+//! ## The subset
+//! - `environment`: `tabular_data` [`tabular_data_file`,
+//!   `annotated|freeform|custom_annotated`], `output_precision`,
+//!   `top_method_pointer`, `output_file`, `error_file`, `write_restart`,
+//!   `check`; `graphics` is ignored with a warning.
+//! - `method`: `nl2sol` with `function_precision`, `absolute_conv_tol`,
+//!   `x_conv_tol`, `singular_conv_tol`, `singular_radius`, `false_conv_tol`,
+//!   `initial_trust_radius`, `covariance`, `regression_diagnostics`,
+//!   `convergence_tolerance`, `max_iterations`, `max_function_evaluations`,
+//!   `speculative`, `scaling`, `model_pointer`, plus `id_method`, `output`,
+//!   `final_solutions` (the nspec list for nl2sol). Other method names are
+//!   errors; any other word is a [`DeckWarning`] (Dakota 6.24 silently
+//!   switches methods on some of them, dakota.md section 4).
+//! - `model single` with pointers (optional block).
+//! - `variables`: `continuous_design N` with `initial_point`,
+//!   `lower_bounds`, `upper_bounds`, `descriptors`, `scale_types`, `scales`;
+//!   `id_variables`.
+//! - `interface`: `analysis_drivers`, `fork` (assumed with a warning when
+//!   absent; `system`, `direct` etc. are errors), `parameters_file`,
+//!   `results_file`, `file_tag`, `file_save`, `parameters_format
+//!   standard|aprepro|json`, `results_format standard [labeled]|json`,
+//!   legacy `aprepro`/`labeled`, `work_directory` [`named`,
+//!   `directory_tag`, `directory_save`, `link_files`, `copy_files`,
+//!   `replace`], `allow_existing_results`, `failure_capture
+//!   abort|retry N|recover ..|continuation`, `deactivate ..`,
+//!   `asynchronous [evaluation_concurrency N]` or `batch [size N]`.
+//! - `responses`: `calibration_terms N`, `descriptors`, `weights`,
+//!   `primary_scales`, `calibration_data_file` (or a `calibration_data`
+//!   block with `scalar_data_file`) with `num_experiments`,
+//!   `experiment_variance_type`; `analytic_gradients` or
+//!   `numerical_gradients` [`method_source dakota|vendor`, `interval_type
+//!   forward|central`, `fd_step_size`]; `no_hessians` is required.
+//!
+//! ## Defaults (Dakota's; source in each field's documentation)
+//! Initial point 0 repaired into the bounds, bounds ±inf, descriptors
+//! `cdv_i` and `least_sq_term_i`, FD `dakota`/`forward`/relative step 0.001,
+//! calibration data annotated with 1 experiment, tabular file
+//! `dakota_tabular.dat` annotated, NL2SOL convergence tolerance 1e-4,
+//! `max_iterations` 100, `max_function_evaluations` 1000.
+
+mod build;
+mod data;
+mod error;
+mod grammar;
+mod token;
+mod types;
+
+#[cfg(test)]
+mod tests;
+
+pub use data::parse_calibration_data;
+pub use error::{DeckError, DeckErrorKind, DeckWarning};
+pub use token::{tokenize, Token, TokenKind};
+pub use types::{
+    CalibrationDataSpec, CalibrationDeck, CalibrationResponses, Concurrency, ContinuousDesign,
+    DataFileFormat, Deactivate, Environment, ExperimentData, FailureCapture, FdStepType,
+    GradientSource, Gradients, Interface, IntervalType, Nl2solSettings, NumericalGradients,
+    OutputLevel, ParametersFormat, ResultsFormat, ScaleType, SingleModel, TabularData,
+    TabularFormat, VarianceType, WorkDirectory, DEFAULT_CONVERGENCE_TOLERANCE,
+    DEFAULT_FUNCTION_PRECISION, DEFAULT_MAX_FUNCTION_EVALUATIONS, DEFAULT_MAX_ITERATIONS,
+};
+
+/// Parse and validate a Dakota deck for NL2SOL calibration.
+///
+/// Errors name the line and keyword; warnings (ignored keywords, Dakota
+/// behaviour that the fallback mirrors) are returned in
+/// [`CalibrationDeck::warnings`].
+pub fn parse_deck(text: &str) -> Result<CalibrationDeck, DeckError> {
+    let tokens = tokenize(text)?;
+    let mut warnings = Vec::new();
+    let blocks = grammar::parse_blocks(&tokens, &mut warnings)?;
+    build::build_deck(&blocks, warnings)
+}
