@@ -7,40 +7,12 @@ use std::fmt::Write as _;
 use crate::lattice::Lattice;
 use crate::sim::run::Snapshot;
 
-/// The triangles of the lattice as triples of node numbers (positions in `lattice.nodes`).
-pub fn triangles(lat: &Lattice) -> Vec<[usize; 3]> {
-    let mut number = vec![usize::MAX; lat.exists.len()];
-    for (k, &p) in lat.nodes.iter().enumerate() {
-        number[p] = k;
-    }
-    let mut tris = Vec::new();
-    for &p in &lat.nodes {
-        // Upward triangle (p, E, NE) and downward-right triangle (p, NE, NW)… each triangle is
-        // emitted once by its lower-left corner: (p, p+E, p+NE) and (p, p+NE, p+NW).
-        let m = lat.mask[p];
-        if m & 0b011 == 0b011 {
-            let (e, ne) = (lat.neighbour(p, 0), lat.neighbour(p, 1));
-            if lat.mask[e] & (1 << 2) != 0 {
-                tris.push([number[p], number[e], number[ne]]);
-            }
-        }
-        if m & 0b110 == 0b110 {
-            let (ne, nw) = (lat.neighbour(p, 1), lat.neighbour(p, 2));
-            if lat.mask[nw] & 1 != 0 {
-                tris.push([number[p], number[ne], number[nw]]);
-            }
-        }
-    }
-    tris.retain(|t| t.iter().all(|&k| k != usize::MAX));
-    tris
-}
-
 /// The `.vtu` document of one snapshot.
 pub fn snapshot_vtu(lat: &Lattice, snap: &Snapshot) -> String {
     let tris = if lat.periodic {
         Vec::new()
     } else {
-        triangles(lat)
+        lat.triangles()
     };
     let n = lat.nodes.len();
     let mut s = String::with_capacity(n * 120);
@@ -114,7 +86,7 @@ mod tests {
                 height: 2.0 * crate::lattice::SQRT3_2,
             },
         );
-        let tris = triangles(&lat);
+        let tris = lat.triangles();
         // Every triangle has sides of length d.
         for t in &tris {
             let pts: Vec<(f64, f64)> = t.iter().map(|&k| lat.position(lat.nodes[k])).collect();

@@ -310,6 +310,36 @@ impl Lattice {
             .map(|(_, p)| p)
     }
 
+    /// The lattice triangles whose corners and sides all exist, as triples of node numbers
+    /// (positions in `self.nodes`), counter-clockwise. Empty for a periodic box.
+    pub fn triangles(&self) -> Vec<[usize; 3]> {
+        let lat = self;
+        let mut number = vec![usize::MAX; lat.exists.len()];
+        for (k, &p) in lat.nodes.iter().enumerate() {
+            number[p] = k;
+        }
+        let mut tris = Vec::new();
+        for &p in &lat.nodes {
+            // Upward triangle (p, E, NE) and downward-right triangle (p, NE, NW)… each triangle is
+            // emitted once by its lower-left corner: (p, p+E, p+NE) and (p, p+NE, p+NW).
+            let m = lat.mask[p];
+            if m & 0b011 == 0b011 {
+                let (e, ne) = (lat.neighbour(p, 0), lat.neighbour(p, 1));
+                if lat.mask[e] & (1 << 2) != 0 {
+                    tris.push([number[p], number[e], number[ne]]);
+                }
+            }
+            if m & 0b110 == 0b110 {
+                let (ne, nw) = (lat.neighbour(p, 1), lat.neighbour(p, 2));
+                if lat.mask[nw] & 1 != 0 {
+                    tris.push([number[p], number[ne], number[nw]]);
+                }
+            }
+        }
+        tris.retain(|t| t.iter().all(|&k| k != usize::MAX));
+        tris
+    }
+
     /// The bond angle of direction `b` in radians.
     pub fn direction_angle(b: usize) -> f64 {
         b as f64 * FRAC_PI_3
