@@ -366,13 +366,12 @@ impl Setup {
                             "time.dt = {dt} µs exceeds Δt_cr = {dt_crit:.6} µs (2/Ω_max, Ω_max = {omega_max:.4} rad/µs); allowed by time.allow_unstable"
                         ));
                     } else {
-                        return Err(v.err(
-                            "time.dt",
+                        return Err(ConfigError::Unstable {
+                            source_name: source_name.into(),
                             dt,
-                            &format!(
-                                "must not exceed the critical step Δt_cr = 2/Ω_max = {dt_crit:.6} µs (Ω_max = {omega_max:.4} rad/µs); set time.allow_unstable = true to override"
-                            ),
-                        ));
+                            dt_crit,
+                            omega_max,
+                        });
                     }
                 }
                 dt
