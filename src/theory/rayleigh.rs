@@ -1,0 +1,114 @@
+//! Rayleigh-wave speed of a 2-D isotropic half-plane from c_P and c_S.
+//!
+//! With η = c_R/c_S and s = c_S²/c_P², the Rayleigh equation is
+//! (2 − η²)² = 4 √(1 − s η²) √(1 − η²), with the physical root in (0, 1).
+//!
+//! Writing x = η² and q = (1 − s x)(1 − x), the Rayleigh function factors as
+//! f(η) = (2 − x)² − 4√q = x·C(x)/((2 − x)² + 4√q) with the cubic
+//! C(x) = x³ − 8x² + (24 − 16s)x − 16(1 − s). The denominator is positive on
+//! (0, 1), so on that interval the roots of the unsquared equation are exactly
+//! the roots of C (no spurious roots enter). C(0) = −16(1 − s) < 0 and C(1) = 1 > 0
+//! bracket a root, and it is the only one: three roots in (0, 1) would sum to
+//! less than 3, but the roots of C sum to 8. The root is found by bisection of
+//! C on [0, 1] to machine precision (no initial guess, no failure mode).
+
+use super::{positive, TheoryError};
+
+/// c_R/c_S of the half-plane with P speed `cp` and S speed `cs` (km/s, cp > cs > 0).
+pub fn rayleigh_speed_ratio(cp: f64, cs: f64) -> Result<f64, TheoryError> {
+    let cs = positive("c_S (km/s)", cs)?;
+    let cp = positive("c_P (km/s)", cp)?;
+    if cp <= cs {
+        return Err(TheoryError::InvalidParameter {
+            name: "c_P (km/s)",
+            value: cp,
+            allowed: "greater than c_S (2-D bulk modulus > 0)",
+        });
+    }
+    let s = (cs / cp).powi(2);
+    let cubic = |x: f64| ((x - 8.0) * x + (24.0 - 16.0 * s)) * x - 16.0 * (1.0 - s);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    // Each halving gains one bit; stop when the bracket cannot shrink further.
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if cubic(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok((0.5 * (lo + hi)).sqrt())
+}
+
+/// Rayleigh-wave speed c_R (km/s) of the half-plane with `cp`, `cs` (km/s).
+pub fn rayleigh_speed(cp: f64, cs: f64) -> Result<f64, TheoryError> {
+    Ok(cs * rayleigh_speed_ratio(cp, cs)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Residual of the unsquared Rayleigh equation, relative to its terms (~4).
+    fn residual(eta: f64, s: f64) -> f64 {
+        let x = eta * eta;
+        ((2.0 - x).powi(2) - 4.0 * ((1.0 - s * x) * (1.0 - x)).sqrt()) / 4.0
+    }
+
+    #[test]
+    fn poisson_solid_has_exact_root() {
+        // c_P/c_S = √3 (λ = µ): the cubic factors as (x − 4)(3x² − 12x + 8),
+        // so η² = 2 − 2/√3 exactly, η = 0.919 402 ….
+        let eta = rayleigh_speed_ratio(3f64.sqrt(), 1.0).unwrap();
+        let exact = (2.0 - 2.0 / 3f64.sqrt()).sqrt();
+        assert!((eta - exact).abs() < 1e-14, "{eta} vs {exact}");
+        assert!((eta - 0.9194).abs() < 0.5e-4);
+    }
+
+    #[test]
+    fn incompressible_limit() {
+        // s → 0: x³ − 8x² + 24x − 16 = 0, η = 0.955 313 (classical value 0.9553).
+        let eta = rayleigh_speed_ratio(1e8, 1.0).unwrap();
+        assert!((eta - 0.9553).abs() < 0.5e-4, "{eta}");
+        assert!(residual(eta, 1e-16).abs() < 1e-14);
+    }
+
+    #[test]
+    fn table2_relaxed_ratio() {
+        // (c_P/c_S)² = 3.2/1.2 (ξ = 0.2, rotation relaxed). physics.md quotes
+        // c_R/c_S ≈ 0.911; the root of x³ − 8x² + 18x − 10 = 0 is
+        // x = 0.829 9…, η = 0.911 0….
+        let r = (3.2f64 / 1.2).sqrt();
+        let eta = rayleigh_speed_ratio(r, 1.0).unwrap();
+        assert!((eta - 0.911).abs() < 0.5e-3, "{eta}");
+        assert!(residual(eta, 1.0 / (r * r)).abs() < 1e-14);
+        let c_r = rayleigh_speed(3.469, 2.124).unwrap();
+        assert!((c_r / 2.124 - rayleigh_speed_ratio(3.469, 2.124).unwrap()).abs() < 1e-15);
+    }
+
+    #[test]
+    fn root_solves_unsquared_equation_over_the_range() {
+        // From c_P/c_S just above 1 (auxetic 2-D, ν → −1) to 100.
+        let mut prev = 0.0;
+        for i in 0..=200 {
+            let r = 1.0 + 1e-3 + i as f64 * 0.5;
+            let eta = rayleigh_speed_ratio(r, 1.0).unwrap();
+            assert!(eta > 0.0 && eta < 1.0);
+            assert!(residual(eta, 1.0 / (r * r)).abs() < 1e-13, "r {r}");
+            // c_R/c_S grows monotonically with c_P/c_S.
+            assert!(eta > prev);
+            prev = eta;
+        }
+    }
+
+    #[test]
+    fn rejects_cp_not_above_cs() {
+        assert!(rayleigh_speed_ratio(1.0, 1.0).is_err());
+        assert!(rayleigh_speed_ratio(0.5, 1.0).is_err());
+        assert!(rayleigh_speed_ratio(f64::NAN, 1.0).is_err());
+        assert!(rayleigh_speed_ratio(2.0, 0.0).is_err());
+    }
+}
