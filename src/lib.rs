@@ -23,6 +23,7 @@
 // Index loops over small fixed arrays read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod bloch;
 pub mod cli;
 pub mod config;

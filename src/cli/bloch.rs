@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use super::{ConfigSource, InputError};
+use super::{emit, ConfigSource, InputError};
 use crate::io::write_atomic;
 
 #[derive(Args, Debug)]
@@ -65,7 +65,7 @@ pub fn run(a: BlochArgs) -> Result<()> {
     if let Some(k) = &a.k {
         let (kx, ky) = parse_k(k)?;
         let w = p.frequencies(kx, ky);
-        println!("{} {} {}", w[0], w[1], w[2]);
+        emit(&format!("{} {} {}\n", w[0], w[1], w[2]))?;
         return Ok(());
     }
     if a.summary {
@@ -85,7 +85,7 @@ pub fn run(a: BlochArgs) -> Result<()> {
             "inertia_over_reference": p.inertia / p.reference_inertia(),
             "units": {"speed": "km/s", "omega": "rad/us", "k": "1/mm", "dt": "us"},
         });
-        println!("{}", serde_json::to_string_pretty(&v)?);
+        emit(&(serde_json::to_string_pretty(&v)? + "\n"))?;
         return Ok(());
     }
     let deg = a.direction.unwrap_or(0.0);
@@ -108,7 +108,7 @@ pub fn run(a: BlochArgs) -> Result<()> {
     }
     match &a.out {
         Some(path) => write_atomic(path, s.as_bytes())?,
-        None => print!("{s}"),
+        None => emit(&s)?,
     }
     Ok(())
 }

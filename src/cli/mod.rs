@@ -127,6 +127,16 @@ fn input(e: ConfigError) -> anyhow::Error {
     InputError(e.to_string()).into()
 }
 
+/// Write to stdout; a closed pipe (`mlsm bloch … | head`) ends the output quietly.
+pub fn emit(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        r => Ok(r?),
+    }
+}
+
 /// Whether progress bars may be shown.
 pub fn progress_allowed(quiet: bool) -> bool {
     !quiet && std::io::stderr().is_terminal()
@@ -175,10 +185,10 @@ fn config_cmd(a: ConfigArgs) -> Result<()> {
                 .next()
                 .unwrap_or("")
                 .trim_start_matches("# mlsm configuration: ");
-            println!("{name}\t{first}");
+            emit(&format!("{name}\t{first}\n"))?;
         }
         return Ok(());
     }
-    print!("{}", config::preset_text(&a.preset).map_err(input)?);
+    emit(config::preset_text(&a.preset).map_err(input)?)?;
     Ok(())
 }

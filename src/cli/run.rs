@@ -8,6 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use super::{progress_allowed, ConfigSource, InputError, ThreadArgs};
+use crate::analysis::{analyze, Analysis, AnalysisSettings};
 use crate::config::Setup;
 use crate::io::{self, write_atomic};
 use crate::sim::run::{execute, RunOutput};
@@ -39,10 +40,19 @@ pub fn run(a: RunArgs) -> Result<()> {
         ))
         .into());
     }
+    // Analysis settings are checked before the run so a typo costs nothing.
+    let analysis_settings = match setup.raw.analysis {
+        Some(_) => Some(AnalysisSettings::from_setup(&setup).map_err(|e| InputError(e.to_string()))?),
+        None => None,
+    };
     let out = simulate(&setup, a.quiet)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
     write_outputs(&a.out, &setup, &out)?;
+    if let Some(settings) = analysis_settings {
+        let an = analyze(&setup, &out.traces, &settings)?;
+        write_analysis(&a.out, &an)?;
+    }
     if !a.quiet {
         eprintln!(
             "{} nodes, {} steps of {} µs in {:.2} s ({:.1} M node-steps/s) → {}",
@@ -142,4 +152,12 @@ fn run_json(setup: &Setup, out: &RunOutput) -> String {
         "warnings": setup.warnings,
     });
     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
+}
+
+/// `picks.csv` (one row per receiver and wave) and `analysis.json` (fits, ratios, Poisson).
+pub fn write_analysis(dir: &Path, an: &Analysis) -> Result<()> {
+    write_atomic(&dir.join("picks.csv"), io::picks_csv(an).as_bytes())?;
+    let body = serde_json::to_string_pretty(an)? + "\n";
+    write_atomic(&dir.join("analysis.json"), body.as_bytes())?;
+    Ok(())
 }

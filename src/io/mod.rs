@@ -11,6 +11,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 
+use crate::analysis::Analysis;
+use crate::signal::Pick;
 use crate::sim::run::Traces;
 
 /// Write `contents` to `path` atomically (temp file in the same directory, fsync, rename).
@@ -58,4 +60,30 @@ pub fn peak_rss_bytes() -> Option<u64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb * 1024)
+}
+
+/// Picks as CSV: one row per receiver and wave; `time_us` is empty unless `status` is `picked`.
+pub fn picks_csv(an: &Analysis) -> String {
+    let mut s = String::from("receiver,distance_mm,offset_mm,wave,status,time_us,quality,amplitude\n");
+    let status = |p: &Pick| serde_json::to_value(p.status).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+    for r in &an.receivers {
+        let mut waves = vec![("P", r.p), ("S", r.s)];
+        if let Some(rp) = r.r {
+            waves.push(("R", rp));
+        }
+        for (name, p) in waves {
+            let _ = writeln!(
+                s,
+                "{},{},{},{name},{},{},{},{}",
+                r.id,
+                r.distance_mm,
+                r.offset_mm.map(|o| o.to_string()).unwrap_or_default(),
+                status(&p),
+                p.time_us.map(|t| t.to_string()).unwrap_or_default(),
+                p.quality,
+                p.amplitude
+            );
+        }
+    }
+    s
 }

@@ -1,0 +1,152 @@
+//! Named responses for Dakota, computed from an [`Analysis`], listed by position.
+//!
+//! | name | values | meaning |
+//! |---|---|---|
+//! | `ps_ratio_residuals` | one per analysed receiver | ((t_S−b_S)/(t_P−b_P) − target_ratio)/target_ratio, the terms of Eq. 78 with S onsets |
+//! | `ps_ratios` | one per analysed receiver | (t_S−b_S)/(t_P−b_P), for decks with `calibration_data_file` |
+//! | `pr_ratio_residuals`, `pr_ratios` | one per surface receiver | the same with the Rayleigh pulse in place of S (what a "largest surface pulse" pick measures) |
+//! | `c_p`, `c_s`, `c_r` | 1 each | fitted velocities (km/s) |
+//! | `ps_ratio`, `pr_ratio` | 1 each | c_P/c_S, c_P/c_R from the fits |
+//! | `poisson_ps`, `poisson_pr` | 1 each | Poisson's ratio from those (Eq. 75) |
+//! | `c_p_residual`, `c_s_residual` | 1 each | (c − target)/target against copper's absolute speeds (an extension) |
+//!
+//! A response that needs a pick or fit that failed makes the evaluation fail ("no pick"),
+//! which the Dakota driver reports as `FAIL`.
+
+use serde::{Deserialize, Serialize};
+
+use super::{Analysis, AnalysisSettings};
+use crate::config::Setup;
+
+/// The response vocabulary.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResponseName {
+    PsRatioResiduals,
+    PsRatios,
+    PrRatioResiduals,
+    PrRatios,
+    CP,
+    CS,
+    CR,
+    PsRatio,
+    PrRatio,
+    PoissonPs,
+    PoissonPr,
+    CPResidual,
+    CSResidual,
+}
+
+/// All names, for messages.
+pub const NAMES: &str = "ps_ratio_residuals, ps_ratios, pr_ratio_residuals, pr_ratios, c_p, c_s, c_r, ps_ratio, pr_ratio, poisson_ps, poisson_pr, c_p_residual, c_s_residual";
+
+impl ResponseName {
+    pub fn parse(s: &str) -> Option<ResponseName> {
+        use ResponseName::*;
+        Some(match s {
+            "ps_ratio_residuals" => PsRatioResiduals,
+            "ps_ratios" => PsRatios,
+            "pr_ratio_residuals" => PrRatioResiduals,
+            "pr_ratios" => PrRatios,
+            "c_p" => CP,
+            "c_s" => CS,
+            "c_r" => CR,
+            "ps_ratio" => PsRatio,
+            "pr_ratio" => PrRatio,
+            "poisson_ps" => PoissonPs,
+            "poisson_pr" => PoissonPr,
+            "c_p_residual" => CPResidual,
+            "c_s_residual" => CSResidual,
+            _ => return None,
+        })
+    }
+}
+
+/// Calibration targets.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Targets {
+    /// Target c_P/c_S: copper's 4965/2572 = 1.9304 (Table 1).
+    pub ratio: f64,
+    /// Target c_P and c_S (km/s): copper's 4.965 and 2.572 (Table 1).
+    pub c_p: f64,
+    pub c_s: f64,
+}
+
+impl Default for Targets {
+    fn default() -> Self {
+        Targets { ratio: 1.9304, c_p: 4.965, c_s: 2.572 }
+    }
+}
+
+/// How many analysed receivers and surface receivers a setup has (known before the run).
+pub fn receiver_counts(setup: &Setup, settings: &AnalysisSettings) -> (usize, usize) {
+    let Some(src) = setup.source else { return (0, 0) };
+    let (sx, sy) = setup.lattice.position(src.node);
+    let mut all = 0;
+    let mut surface = 0;
+    for rec in &setup.receivers {
+        let (rx, ry) = rec.position;
+        let r = ((rx - sx).powi(2) + (ry - sy).powi(2)).sqrt();
+        if r < settings.min_distance.max(1e-9) {
+            continue;
+        }
+        all += 1;
+        if setup.lattice.surface_row.is_some() && (ry - sy).abs() < 1e-9 && rec.offset.is_some() {
+            surface += 1;
+        }
+    }
+    (all, surface)
+}
+
+/// The number of values a list of names gives.
+pub fn count(names: &[ResponseName], counts: (usize, usize)) -> usize {
+    names
+        .iter()
+        .map(|n| match n {
+            ResponseName::PsRatioResiduals | ResponseName::PsRatios => counts.0,
+            ResponseName::PrRatioResiduals | ResponseName::PrRatios => counts.1,
+            _ => 1,
+        })
+        .sum()
+}
+
+/// Evaluate the responses in order. `Err` names the first pick or fit that is missing.
+pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec<f64>, String> {
+    let mut out = Vec::new();
+    let fit = |f: &super::FitOutcome, what: &str| -> Result<f64, String> {
+        match f {
+            super::FitOutcome::Fitted(v) => Ok(v.velocity_km_s),
+            super::FitOutcome::NoFit { reason } => Err(format!("no {what} velocity: {reason}")),
+        }
+    };
+    for n in names {
+        match n {
+            ResponseName::PsRatioResiduals | ResponseName::PsRatios => {
+                for (rec, r) in a.receivers.iter().zip(&a.ratios_ps) {
+                    let v = r.ratio.ok_or_else(|| {
+                        format!("no P/S ratio at receiver {} ({:.3} mm): P {:?}, S {:?}", rec.id, rec.distance_mm, rec.p.status, rec.s.status)
+                    })?;
+                    out.push(if *n == ResponseName::PsRatios { v } else { (v - t.ratio) / t.ratio });
+                }
+            }
+            ResponseName::PrRatioResiduals | ResponseName::PrRatios => {
+                let surf: Vec<_> = a.receivers.iter().filter(|r| r.r.is_some()).collect();
+                for (rec, r) in surf.iter().zip(&a.ratios_pr) {
+                    let v = r.ratio.ok_or_else(|| format!("no P/R ratio at receiver {} ({:.3} mm)", rec.id, rec.distance_mm))?;
+                    out.push(if *n == ResponseName::PrRatios { v } else { (v - t.ratio) / t.ratio });
+                }
+            }
+            ResponseName::CP => out.push(fit(&a.p, "P")?),
+            ResponseName::CS => out.push(fit(&a.s, "S")?),
+            ResponseName::CR => out.push(fit(&a.r, "R")?),
+            ResponseName::PsRatio => out.push(fit(&a.p, "P")? / fit(&a.s, "S")?),
+            ResponseName::PrRatio => out.push(fit(&a.p, "P")? / fit(&a.r, "R")?),
+            ResponseName::PoissonPs => out.push(a.poisson_ps.ok_or("no Poisson's ratio from P and S")?),
+            ResponseName::PoissonPr => out.push(a.poisson_pr.ok_or("no Poisson's ratio from P and R")?),
+            ResponseName::CPResidual => out.push((fit(&a.p, "P")? - t.c_p) / t.c_p),
+            ResponseName::CSResidual => out.push((fit(&a.s, "S")? - t.c_s) / t.c_s),
+        }
+    }
+    Ok(out)
+}
