@@ -1,1 +1,140 @@
-//! optim: under construction.
+//! # optim — bounded Levenberg–Marquardt for nonlinear least squares
+//!
+//! Minimise `f(x) = ½‖r(x)‖²` subject to `lower ≤ x ≤ upper`, as a drop-in
+//! for Dakota's `nl2sol` method (Dakota keyword names and defaults in
+//! [`Settings`]). Pure numerics: no I/O; progress goes to an [`Observer`].
+//!
+//! ```
+//! use mlsm::optim::{Bounds, EvalFailure, Residuals, Settings, minimize};
+//! struct Line;
+//! impl Residuals for Line {
+//!     fn n_params(&self) -> usize { 2 }
+//!     fn n_residuals(&self) -> usize { 4 }
+//!     fn eval(&self, x: &[f64], out: &mut [f64]) -> Result<(), EvalFailure> {
+//!         for (i, (o, y)) in out.iter_mut().zip([1.1, 2.9, 5.2, 6.8]).enumerate() {
+//!             *o = x[0] + x[1] * i as f64 - y;
+//!         }
+//!         Ok(())
+//!     }
+//! }
+//! let bounds = Bounds::new(vec![f64::NEG_INFINITY, f64::NEG_INFINITY], vec![10.0, 1.5]).unwrap();
+//! let report = minimize(&Line, &[0.0, 0.0], &bounds, &Settings::default()).unwrap();
+//! // b on its upper bound, a = mean(y − 1.5 t) = 1.75: what Dakota's NL2SOL
+//! // printed for this deck (dakota.md §4, k02).
+//! assert_eq!(report.x[1], 1.5);
+//! assert!((report.x[0] - 1.75).abs() < 1e-9);
+//! assert!(report.termination.is_converged());
+//! ```
+//!
+//! ## Method
+//!
+//! **Trust-region Levenberg–Marquardt** (Moré 1978, "The Levenberg–Marquardt
+//! algorithm: implementation and theory", as in MINPACK `lmder`):
+//! at `x` with Jacobian `J` the step solves
+//! `min ‖r + J p‖²` subject to `‖D p‖ ≤ Δ`, i.e.
+//! `(JᵀJ + λDᵀD) p = −Jᵀr` with `λ ≥ 0` chosen by Moré's safeguarded Newton
+//! iteration so that `‖D p‖ ≈ Δ` (or `λ = 0` when the Gauss–Newton step fits),
+//! computed from a column-pivoted QR of `J` and Givens rotations (no normal
+//! equations). `D = diag(d_j)` with `d_j` the largest column norm `‖J_j‖` seen
+//! so far (MINPACK mode 1). The step is accepted when
+//! `ρ = (‖r‖² − ‖r(x+s)‖²) / (‖r‖² − ‖r + J s‖²) ≥ 10⁻⁴`; `Δ` shrinks
+//! (factor 0.1–0.5 by quadratic interpolation) for `ρ ≤ ¼` and doubles
+//! (`Δ = 2‖Ds‖`) for `ρ ≥ ¾` or a Gauss–Newton step, as in `lmder`.
+//! `Δ₀ = 100‖D x₀‖` unless [`Settings::initial_trust_radius`] is given.
+//!
+//! **Bounds: projection with an active set** (a projected Levenberg–Marquardt
+//! method in the sense of Kanzow, Yamashita & Fukushima 2004, with an
+//! active-set rule in the spirit of Bertsekas 1982 for simple bounds). At each iteration a
+//! parameter on a bound is held fixed when the gradient `g = Jᵀr` points out
+//! of the box (`x_j = l_j, g_j > 0` or `x_j = u_j, g_j < 0`); the LM step is
+//! computed in the remaining (free) parameters; a free parameter on a bound
+//! that the step would push outward is also fixed and the step recomputed;
+//! finally the trial point is projected onto the box, and the ratio test uses
+//! the predicted reduction of the *projected* step. Why this and not
+//! Coleman–Li reflective scaling (scipy `trf`): it keeps Moré's subproblem and
+//! its `λ` iteration exactly (the brief's core), the active parameters sit
+//! *exactly* on their bounds (so an optimum on a bound is found to full
+//! precision, not approached at a rate set by the affine scaling), and the
+//! free-set model gives NL2SOL's convergence tests a clean meaning on the face
+//! of the box. **No evaluation outside the bounds is ever requested**: trial
+//! points are projected and finite-difference steps turn inward at a bound
+//! (the rules of the private `fd` module, as observed for Dakota in
+//! `dakota.md` §4: forward `x + h` unless that passes the upper bound, then
+//! `x − h`; central falls back to one-sided at a bound).
+//!
+//! **Convergence tests** (NL2SOL `DA7SST`, Dennis, Gay & Welsch 1981), at the
+//! current point with the free-set model:
+//! * absolute: `½‖r‖² ≤ absolute_conv_tol`;
+//! * relative function: the full Gauss–Newton step would remove at most
+//!   `convergence_tolerance·½‖r‖²` (NL2SOL's `NREDUC ≤ RFCTOL·|F|`);
+//! * singular: the Gauss–Newton step is longer than `singular_radius·‖r‖`
+//!   (scaled norm) and the step of that length is predicted to remove at
+//!   most `singular_conv_tol·½‖r‖²`;
+//! * x: an accepted full Gauss–Newton step had scaled relative size
+//!   `≤ x_conv_tol` and the decrease was at most twice the prediction;
+//! * false: a rejected step had scaled relative size `≤ false_conv_tol`.
+//!
+//! Limits: `max_iterations` (accepted steps), `max_function_evaluations`
+//! (the solver's own evaluations; FD evaluations are not counted, as in
+//! NL2SOL).
+//!
+//! **Evaluation failures** (an `Err` or any non-finite residual): at the
+//! initial point the solve ends with
+//! [`Termination::InitialEvaluationFailed`]. At a trial point the trust radius
+//! is cut to `¼ min(Δ, ‖Ds‖)` and the step recomputed; when that shrinks the
+//! step below `false_conv_tol` the solve ends with
+//! [`Termination::TrialEvaluationsFailed`]. A finite-difference point that
+//! fails is retried once in the opposite direction.
+//!
+//! **Statistics** at the solution follow Dakota's confidence intervals
+//! (`LeastSq::get_confidence_intervals`, see [`RegressionStatistics`]):
+//! `s² (JᵀJ)⁻¹` with `s² = ‖r‖²/(m − n)`, standard errors, and
+//! `x ± t_{0.975, m−n}·se` with a Student-t quantile computed here
+//! ([`student_t_quantile`]).
+//!
+//! **Determinism**: all arithmetic is sequential; parallelism is only across
+//! independent evaluations in [`Residuals::eval_batch`], each writing its own
+//! slot, so results are bit-identical for any thread count.
+//!
+//! ## Verification (`optim::tests`, `cargo test --release --lib optim:: -- --nocapture`)
+//!
+//! * NIST StRD, 27 problems × 2 starts, LRE ≥ 4 in every parameter: 53/54
+//!   with central differences and `convergence_tolerance` 1e-12 (median 102
+//!   evaluations incl. FD), 52/54 central at 1e-10, 49/54 forward at 1e-10
+//!   (Dakota NL2SOL: 49/54). BoxBOD start 1 is the one failure.
+//! * Moré–Garbow–Hillstrom, 35 functions: 34/35 reach a minimum listed in
+//!   the paper (central or forward differences); the trigonometric function
+//!   ends in its known local minimum 2.79506e-5.
+//! * Bounds: optima on a bound exactly (LRE 15) with the free parameters to
+//!   LRE ≥ 6 against closed forms or an independent golden-section search;
+//!   Gay's bounded MGH variants; a recording wrapper shows no request outside
+//!   the box, FD points included.
+//! * Statistics: OLS covariance of a straight line exactly (analytic J) and
+//!   to 1e-9 (FD); NIST certified standard deviations to LRE ≥ 4; Student-t
+//!   quantiles against closed forms and tables to 1e-12.
+
+mod bounds;
+mod error;
+mod fd;
+mod lm;
+mod problem;
+mod qr;
+mod report;
+mod settings;
+mod stats;
+
+#[cfg(test)]
+mod tests;
+
+pub use bounds::Bounds;
+pub use error::OptimError;
+pub use lm::{minimize, Solver};
+pub use problem::{EvalFailure, Residuals};
+pub use report::{
+    BoundState, EvaluationCounts, IterationRecord, NoObserver, Observer, Report, Termination,
+};
+pub use settings::{JacobianMethod, Settings};
+pub use stats::{
+    regression_statistics, student_t_quantile, RegressionStatistics, Statistics,
+    StatisticsUnavailable,
+};
