@@ -296,8 +296,8 @@ fn certified_parameters_reproduce_certified_rss() {
 /// * A — central differences (step 1e-7), `convergence_tolerance` 1e-12,
 ///   other tolerances NL2SOL-internal: **53/54**, median 102 evaluations
 ///   (FD included). Only BoxBOD start 1 fails: its first step drives b2 to
-///   ~110 where `exp(−b2·x)` underflows to 0 and the b2 column of J vanishes
-///   (singular convergence on a plateau).
+///   ~110 where `exp(−b2·x)` ≤ 1e-47 and the b2 column of J is numerically 0
+///   (the solver stops on that plateau with false convergence).
 /// * B — the brief's setting with central differences
 ///   (`convergence_tolerance` 1e-10): 52/54 (also ENSO/1 at LRE 3.96: with
 ///   RFCTOL 1e-10 the poorly determined b4…b9 of ENSO stop ~3e-4 short).
