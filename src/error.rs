@@ -24,7 +24,12 @@ pub enum ConfigError {
     Override { assignment: String, message: String },
     /// An explicit Δt above the stability limit (a physical failure for the Dakota driver).
     #[error("{source_name}: `time.dt` = {dt}: must not exceed the critical step Δt_cr = 2/Ω_max = {dt_crit:.6} µs (Ω_max = {omega_max:.4} rad/µs); set time.allow_unstable = true to override")]
-    Unstable { source_name: String, dt: f64, dt_crit: f64, omega_max: f64 },
+    Unstable {
+        source_name: String,
+        dt: f64,
+        dt_crit: f64,
+        omega_max: f64,
+    },
     /// An unknown preset.
     #[error("unknown preset `{name}`; available: {available}")]
     UnknownPreset { name: String, available: String },

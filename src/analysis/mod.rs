@@ -156,15 +156,24 @@ impl AnalysisSettings {
     /// Check the ranges of the settings.
     pub fn validate(&self) -> Result<(), AnalysisError> {
         let bad = |k: &str, v: f64, allowed: &str| {
-            Err(AnalysisError::Settings(format!("`analysis.{k}` = {v}: {allowed}")))
+            Err(AnalysisError::Settings(format!(
+                "`analysis.{k}` = {v}: {allowed}"
+            )))
         };
         if !(self.min_distance.is_finite() && self.min_distance >= 0.0) {
-            return bad("min_distance", self.min_distance, "must be finite and ≥ 0 (mm)");
+            return bad(
+                "min_distance",
+                self.min_distance,
+                "must be finite and ≥ 0 (mm)",
+            );
         }
         if !(self.lead_periods.is_finite() && self.lead_periods >= 0.0) {
             return bad("lead_periods", self.lead_periods, "must be finite and ≥ 0");
         }
-        for (k, v) in [("s_min_fraction", self.s_min_fraction), ("r_min_fraction", self.r_min_fraction)] {
+        for (k, v) in [
+            ("s_min_fraction", self.s_min_fraction),
+            ("r_min_fraction", self.r_min_fraction),
+        ] {
             if !(v.is_finite() && v > 0.0 && v < 1.0) {
                 return bad(k, v, "must be in (0, 1)");
             }
@@ -178,7 +187,9 @@ impl AnalysisSettings {
             None => AnalysisSettings::default(),
             Some(t) => toml::Value::Table(t.clone())
                 .try_into()
-                .map_err(|e: toml::de::Error| AnalysisError::Settings(e.to_string().trim().to_string()))?,
+                .map_err(|e: toml::de::Error| {
+                    AnalysisError::Settings(e.to_string().trim().to_string())
+                })?,
         };
         s.validate()?;
         Ok(s)
@@ -186,13 +197,21 @@ impl AnalysisSettings {
 }
 
 /// Pick and fit. Receivers closer than `min_distance` are left out.
-pub fn analyze(setup: &Setup, traces: &Traces, settings: &AnalysisSettings) -> Result<Analysis, AnalysisError> {
+pub fn analyze(
+    setup: &Setup,
+    traces: &Traces,
+    settings: &AnalysisSettings,
+) -> Result<Analysis, AnalysisError> {
     settings.validate()?;
     let src = setup.source.ok_or(AnalysisError::NoSource)?;
     let (sx, sy) = setup.lattice.position(src.node);
     let lw = setup.params.long_wave(0.0);
     let c_s_max = lw.c_s_relaxed.max(lw.c_s_frozen) * 1.02;
-    let speeds = WindowSpeeds { c_p: lw.c_p, c_s_relaxed: lw.c_s_relaxed, c_s_max };
+    let speeds = WindowSpeeds {
+        c_p: lw.c_p,
+        c_s_relaxed: lw.c_s_relaxed,
+        c_s_max,
+    };
     let tc = wavelet_centre(&src.wavelet);
     let f = src.wavelet.frequency();
     let w = settings.lead_periods / f;
@@ -216,22 +235,38 @@ pub fn analyze(setup: &Setup, traces: &Traces, settings: &AnalysisSettings) -> R
             Some(win) => pick_first_break(radial, win, &settings.p_pick)?,
             None => no_pick(),
         };
-        let s_win = window(tc - w + r / c_s_max, tc + w + r / (settings.s_min_fraction * lw.c_s_relaxed));
+        let s_win = window(
+            tc - w + r / c_s_max,
+            tc + w + r / (settings.s_min_fraction * lw.c_s_relaxed),
+        );
         let s = match s_win {
             Some(win) => pick_s_onset(transverse, win, &p, &settings.s_pick)?,
             None => no_pick(),
         };
-        let surface = setup.lattice.surface_row.is_some() && (ry - sy).abs() < 1e-9 && rec.offset.is_some();
+        let surface =
+            setup.lattice.surface_row.is_some() && (ry - sy).abs() < 1e-9 && rec.offset.is_some();
         let r_pick = if surface {
             let vertical = Trace::new(&uy, dt, t0)?;
-            Some(match window(tc - w + r / c_s_max, tc + w + r / (settings.r_min_fraction * lw.c_s_relaxed)) {
-                Some(win) => pick_rayleigh_peak(vertical, win, &settings.r_pick)?,
-                None => no_pick(),
-            })
+            Some(
+                match window(
+                    tc - w + r / c_s_max,
+                    tc + w + r / (settings.r_min_fraction * lw.c_s_relaxed),
+                ) {
+                    Some(win) => pick_rayleigh_peak(vertical, win, &settings.r_pick)?,
+                    None => no_pick(),
+                },
+            )
         } else {
             None
         };
-        receivers.push(ReceiverPicks { id: rec.id.clone(), distance_mm: r, offset_mm: rec.offset, p, s, r: r_pick });
+        receivers.push(ReceiverPicks {
+            id: rec.id.clone(),
+            distance_mm: r,
+            offset_mm: rec.offset,
+            p,
+            s,
+            r: r_pick,
+        });
     }
     let dist: Vec<f64> = receivers.iter().map(|r| r.distance_mm).collect();
     let tp: Vec<Option<f64>> = receivers.iter().map(|r| r.p.time_us).collect();
@@ -242,13 +277,22 @@ pub fn analyze(setup: &Setup, traces: &Traces, settings: &AnalysisSettings) -> R
     let tr: Vec<Option<f64>> = surf.iter().map(|r| r.r.and_then(|p| p.time_us)).collect();
     let fit = |d: &[f64], t: &[Option<f64>]| match fit_velocity(d, t, &settings.fit) {
         Ok(f) => FitOutcome::Fitted(f),
-        Err(e) => FitOutcome::NoFit { reason: e.to_string() },
+        Err(e) => FitOutcome::NoFit {
+            reason: e.to_string(),
+        },
     };
     let p_fit = fit(&dist, &tp);
     let s_fit = fit(&dist, &ts);
     let r_fit = fit(&dist_r, &tr);
     let p_fit_r = fit(&dist_r, &tp_r);
-    let none_ratios = |d: &[f64]| d.iter().map(|&x| OffsetRatio { offset_mm: x, ratio: None }).collect::<Vec<_>>();
+    let none_ratios = |d: &[f64]| {
+        d.iter()
+            .map(|&x| OffsetRatio {
+                offset_mm: x,
+                ratio: None,
+            })
+            .collect::<Vec<_>>()
+    };
     let ratios_ps = match (p_fit.fit(), s_fit.fit()) {
         (Some(fp), Some(fs)) => travel_time_ratios(&dist, &tp, &ts, fp, fs)?,
         _ => none_ratios(&dist),
@@ -260,7 +304,10 @@ pub fn analyze(setup: &Setup, traces: &Traces, settings: &AnalysisSettings) -> R
     let vel = |f: &FitOutcome| f.fit().map(|f| f.velocity_km_s);
     let ratio_ps = vel(&p_fit).zip(vel(&s_fit)).map(|(a, b)| a / b);
     let ratio_pr = vel(&p_fit).zip(vel(&r_fit)).map(|(a, b)| a / b);
-    let poisson = |a: Option<f64>, b: Option<f64>| a.zip(b).and_then(|(a, b)| poisson_from_velocities(a, b).ok());
+    let poisson = |a: Option<f64>, b: Option<f64>| {
+        a.zip(b)
+            .and_then(|(a, b)| poisson_from_velocities(a, b).ok())
+    };
     Ok(Analysis {
         poisson_ps: poisson(vel(&p_fit), vel(&s_fit)),
         poisson_pr: poisson(vel(&p_fit), vel(&r_fit)),
@@ -277,5 +324,10 @@ pub fn analyze(setup: &Setup, traces: &Traces, settings: &AnalysisSettings) -> R
 }
 
 fn no_pick() -> Pick {
-    Pick { status: PickStatus::OutOfWindow, time_us: None, quality: 0.0, amplitude: 0.0 }
+    Pick {
+        status: PickStatus::OutOfWindow,
+        time_us: None,
+        quality: 0.0,
+        amplitude: 0.0,
+    }
 }

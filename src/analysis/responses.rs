@@ -75,13 +75,19 @@ pub struct Targets {
 
 impl Default for Targets {
     fn default() -> Self {
-        Targets { ratio: 1.9304, c_p: 4.965, c_s: 2.572 }
+        Targets {
+            ratio: 1.9304,
+            c_p: 4.965,
+            c_s: 2.572,
+        }
     }
 }
 
 /// How many analysed receivers and surface receivers a setup has (known before the run).
 pub fn receiver_counts(setup: &Setup, settings: &AnalysisSettings) -> (usize, usize) {
-    let Some(src) = setup.source else { return (0, 0) };
+    let Some(src) = setup.source else {
+        return (0, 0);
+    };
     let (sx, sy) = setup.lattice.position(src.node);
     let mut all = 0;
     let mut surface = 0;
@@ -125,16 +131,32 @@ pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec
             ResponseName::PsRatioResiduals | ResponseName::PsRatios => {
                 for (rec, r) in a.receivers.iter().zip(&a.ratios_ps) {
                     let v = r.ratio.ok_or_else(|| {
-                        format!("no P/S ratio at receiver {} ({:.3} mm): P {:?}, S {:?}", rec.id, rec.distance_mm, rec.p.status, rec.s.status)
+                        format!(
+                            "no P/S ratio at receiver {} ({:.3} mm): P {:?}, S {:?}",
+                            rec.id, rec.distance_mm, rec.p.status, rec.s.status
+                        )
                     })?;
-                    out.push(if *n == ResponseName::PsRatios { v } else { (v - t.ratio) / t.ratio });
+                    out.push(if *n == ResponseName::PsRatios {
+                        v
+                    } else {
+                        (v - t.ratio) / t.ratio
+                    });
                 }
             }
             ResponseName::PrRatioResiduals | ResponseName::PrRatios => {
                 let surf: Vec<_> = a.receivers.iter().filter(|r| r.r.is_some()).collect();
                 for (rec, r) in surf.iter().zip(&a.ratios_pr) {
-                    let v = r.ratio.ok_or_else(|| format!("no P/R ratio at receiver {} ({:.3} mm)", rec.id, rec.distance_mm))?;
-                    out.push(if *n == ResponseName::PrRatios { v } else { (v - t.ratio) / t.ratio });
+                    let v = r.ratio.ok_or_else(|| {
+                        format!(
+                            "no P/R ratio at receiver {} ({:.3} mm)",
+                            rec.id, rec.distance_mm
+                        )
+                    })?;
+                    out.push(if *n == ResponseName::PrRatios {
+                        v
+                    } else {
+                        (v - t.ratio) / t.ratio
+                    });
                 }
             }
             ResponseName::CP => out.push(fit(&a.p, "P")?),
@@ -142,8 +164,12 @@ pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec
             ResponseName::CR => out.push(fit(&a.r, "R")?),
             ResponseName::PsRatio => out.push(fit(&a.p, "P")? / fit(&a.s, "S")?),
             ResponseName::PrRatio => out.push(fit(&a.p, "P")? / fit(&a.r, "R")?),
-            ResponseName::PoissonPs => out.push(a.poisson_ps.ok_or("no Poisson's ratio from P and S")?),
-            ResponseName::PoissonPr => out.push(a.poisson_pr.ok_or("no Poisson's ratio from P and R")?),
+            ResponseName::PoissonPs => {
+                out.push(a.poisson_ps.ok_or("no Poisson's ratio from P and S")?)
+            }
+            ResponseName::PoissonPr => {
+                out.push(a.poisson_pr.ok_or("no Poisson's ratio from P and R")?)
+            }
             ResponseName::CPResidual => out.push((fit(&a.p, "P")? - t.c_p) / t.c_p),
             ResponseName::CSResidual => out.push((fit(&a.s, "S")? - t.c_s) / t.c_s),
         }

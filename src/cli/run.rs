@@ -42,7 +42,9 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     // Analysis settings are checked before the run so a typo costs nothing.
     let analysis_settings = match setup.raw.analysis {
-        Some(_) => Some(AnalysisSettings::from_setup(&setup).map_err(|e| InputError(e.to_string()))?),
+        Some(_) => {
+            Some(AnalysisSettings::from_setup(&setup).map_err(|e| InputError(e.to_string()))?)
+        }
         None => None,
     };
     let out = simulate(&setup, a.quiet)?;

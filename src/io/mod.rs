@@ -64,8 +64,14 @@ pub fn peak_rss_bytes() -> Option<u64> {
 
 /// Picks as CSV: one row per receiver and wave; `time_us` is empty unless `status` is `picked`.
 pub fn picks_csv(an: &Analysis) -> String {
-    let mut s = String::from("receiver,distance_mm,offset_mm,wave,status,time_us,quality,amplitude\n");
-    let status = |p: &Pick| serde_json::to_value(p.status).ok().and_then(|v| v.as_str().map(String::from)).unwrap_or_default();
+    let mut s =
+        String::from("receiver,distance_mm,offset_mm,wave,status,time_us,quality,amplitude\n");
+    let status = |p: &Pick| {
+        serde_json::to_value(p.status)
+            .ok()
+            .and_then(|v| v.as_str().map(String::from))
+            .unwrap_or_default()
+    };
     for r in &an.receivers {
         let mut waves = vec![("P", r.p), ("S", r.s)];
         if let Some(rp) = r.r {
