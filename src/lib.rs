@@ -28,6 +28,7 @@ pub mod bloch;
 pub mod cli;
 pub mod config;
 pub mod dakota;
+pub mod driver;
 pub mod error;
 pub mod io;
 pub mod lattice;

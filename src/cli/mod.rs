@@ -6,6 +6,7 @@
 
 mod bench;
 mod bloch;
+mod dakota;
 mod run;
 
 use std::io::IsTerminal;
@@ -39,6 +40,8 @@ enum Command {
     Config(ConfigArgs),
     /// Benchmark the time-stepping kernel on the paper-size model.
     Bench(bench::BenchArgs),
+    /// Dakota analysis driver: `mlsm dakota --config BASE.toml PARAMS RESULTS`.
+    Dakota(dakota::DakotaArgs),
 }
 
 #[derive(Args, Debug)]
@@ -157,6 +160,7 @@ pub fn main() -> i32 {
         Command::Bloch(a) => bloch::run(a),
         Command::Config(a) => config_cmd(a),
         Command::Bench(a) => bench::run(a),
+        Command::Dakota(a) => dakota::run(a),
     };
     match result {
         Ok(()) => 0,
@@ -166,7 +170,9 @@ pub fn main() -> i32 {
                 eprint!(": {cause}");
             }
             eprintln!();
-            if e.downcast_ref::<InputError>().is_some() {
+            if e.downcast_ref::<dakota::SetupFailure>().is_some() {
+                1
+            } else if e.downcast_ref::<InputError>().is_some() {
                 EXIT_INPUT
             } else if e.downcast_ref::<PhysicalFailure>().is_some() {
                 EXIT_PHYSICAL

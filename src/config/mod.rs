@@ -69,6 +69,13 @@ fn clean(e: &toml::de::Error) -> String {
     e.to_string().trim_end().to_string()
 }
 
+/// Pairs of keys of which a configuration gives one: (`lattice.mass`, `lattice.density`), …
+pub const ALTERNATIVE_KEYS: &[(&str, &str)] = &[
+    ("mass", "density"),
+    ("inertia", "inertia_ratio"),
+    ("stiffness_ratio", "shear_stiffness"),
+];
+
 /// Set `section.key = value` in a TOML tree. The value is parsed as TOML (number, bool,
 /// string, array, inline table); anything that does not parse is taken as a string.
 pub fn apply_override(root: &mut toml::Value, assignment: &str) -> Result<(), ConfigError> {
@@ -96,6 +103,14 @@ pub fn apply_override(root: &mut toml::Value, assignment: &str) -> Result<(), Co
             .as_table_mut()
             .ok_or_else(|| err("the path goes through a non-table value"))?;
         if n + 1 == parts.len() {
+            // Setting one of two alternative keys replaces the other.
+            for (a, b) in ALTERNATIVE_KEYS {
+                if *part == *a {
+                    table.remove(*b);
+                } else if *part == *b {
+                    table.remove(*a);
+                }
+            }
             table.insert((*part).to_string(), parsed);
             return Ok(());
         }

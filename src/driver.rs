@@ -1,0 +1,264 @@
+//! The Dakota analysis driver's logic: a parsed parameters file → responses, with no I/O.
+//!
+//! The base configuration's `[dakota]` table maps Dakota descriptors onto config keys and lists
+//! the responses by position (Dakota's response labels change with `calibration_data_file`,
+//! dakota.md §2.1, so labels are never used to identify responses):
+//! ```toml
+//! [dakota]
+//! variables = { zeta = "damping.zeta", xi = "lattice.stiffness_ratio", inertia = "lattice.inertia" }
+//! responses = ["ps_ratio_residuals"]      # see analysis::responses for the vocabulary
+//! results_format = "standard"             # "standard" | "labeled" | "json", as the deck says
+//! fd_step = 1e-3                          # relative step of driver-side gradients
+//! fd_central = false
+//! targets = { ratio = 1.9304 }            # copper, Table 1 (c_p, c_s in km/s too)
+//! ```
+//! Each Dakota variable becomes a `key=value` override of the base configuration; derived
+//! inputs follow from the config rules (ξ = `lattice.stiffness_ratio` gives Ks = ξ·Kn; setting
+//! one of a pair of alternative keys such as `inertia`/`inertia_ratio` removes the other).
+//!
+//! Outcomes: a **setup** error (bad base config, unmapped descriptor, wrong response count,
+//! Hessians requested, a variable outside its physical range) is an `Err`: no results file.
+//! A **physical** failure (Δt above Δt_cr for these inputs, a non-finite state, a missing pick)
+//! is `Outcome::Fail`, which the CLI writes as `FAIL` so Dakota's `failure_capture` applies.
+//!
+//! Gradients requested by the ASV are computed here by finite differences: forward
+//! `(f(x + h e_j) − f(x))/h` or central, with `h_j = fd_step · max(|x_j|, 1e-8)`, all perturbed
+//! runs in parallel (rayon; each writes its own slot, so the result is deterministic).
+
+use std::collections::BTreeMap;
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::analysis::responses::{self, ResponseName, Targets};
+use crate::analysis::{analyze, AnalysisSettings};
+use crate::config::{self, parse_config, Setup};
+use crate::dakota::params::{Evaluation, VarValue};
+use crate::dakota::results::{Responses, ResultsFormat};
+use crate::error::ConfigError;
+use crate::sim::run::execute;
+
+/// How results are written (the deck's `results_format`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ResultsFormatKind {
+    #[default]
+    Standard,
+    Labeled,
+    Json,
+}
+
+impl ResultsFormatKind {
+    pub fn format(self) -> ResultsFormat {
+        match self {
+            ResultsFormatKind::Standard => ResultsFormat::Standard,
+            ResultsFormatKind::Labeled => ResultsFormat::StandardLabeled,
+            ResultsFormatKind::Json => ResultsFormat::Json,
+        }
+    }
+}
+
+/// The `[dakota]` table.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DriverSettings {
+    /// Dakota descriptor → configuration key.
+    #[serde(default)]
+    pub variables: BTreeMap<String, String>,
+    /// Responses by position.
+    #[serde(default)]
+    pub responses: Vec<String>,
+    #[serde(default)]
+    pub results_format: ResultsFormatKind,
+    /// Relative finite-difference step of driver-side gradients.
+    #[serde(default = "default_fd_step")]
+    pub fd_step: f64,
+    #[serde(default)]
+    pub fd_central: bool,
+    #[serde(default)]
+    pub targets: Targets,
+}
+
+fn default_fd_step() -> f64 {
+    1e-3
+}
+
+/// A setup error: no results file is written.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum SetupError {
+    #[error("{0}")]
+    Config(#[from] ConfigError),
+    #[error("{source_name}: [dakota]: {message}")]
+    Dakota { source_name: String, message: String },
+    #[error("parameters file: {0}")]
+    Request(String),
+    #[error("analysis: {0}")]
+    Analysis(String),
+}
+
+/// What one evaluation gives.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    Responses(Responses),
+    /// A physical failure, with the reason (for stderr).
+    Fail(String),
+}
+
+/// A driver bound to a base configuration.
+#[derive(Debug, Clone)]
+pub struct Driver {
+    base_text: String,
+    base_name: String,
+    pub settings: DriverSettings,
+    names: Vec<ResponseName>,
+    analysis: AnalysisSettings,
+    /// Number of response values the configuration gives.
+    pub n_values: usize,
+}
+
+impl Driver {
+    /// Parse and check the base configuration and its `[dakota]` table.
+    pub fn new(base_text: &str, base_name: &str) -> Result<Driver, SetupError> {
+        let raw = parse_config(base_text, base_name, &[])?;
+        let derr = |m: String| SetupError::Dakota { source_name: base_name.into(), message: m };
+        let table = raw.dakota.clone().ok_or_else(|| derr("the base configuration has no [dakota] table mapping variables and responses".into()))?;
+        let settings: DriverSettings = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| derr(e.to_string().trim().to_string()))?;
+        if settings.responses.is_empty() {
+            return Err(derr("`responses` is empty: list the responses by position".into()));
+        }
+        let mut names = Vec::new();
+        for (k, n) in settings.responses.iter().enumerate() {
+            names.push(ResponseName::parse(n).ok_or_else(|| {
+                derr(format!("`responses[{k}]` = {n:?}: unknown response; allowed: {}", responses::NAMES))
+            })?);
+        }
+        if !(settings.fd_step.is_finite() && settings.fd_step > 0.0 && settings.fd_step < 0.5) {
+            return Err(derr(format!("`fd_step` = {}: must be in (0, 0.5)", settings.fd_step)));
+        }
+        for (k, v) in [("targets.ratio", settings.targets.ratio), ("targets.c_p", settings.targets.c_p), ("targets.c_s", settings.targets.c_s)] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(derr(format!("`{k}` = {v}: must be finite and > 0")));
+            }
+        }
+        let setup = Setup::from_raw(raw, base_name)?;
+        let analysis = AnalysisSettings::from_setup(&setup).map_err(|e| SetupError::Analysis(e.to_string()))?;
+        let n_values = responses::count(&names, responses::receiver_counts(&setup, &analysis));
+        Ok(Driver { base_text: base_text.into(), base_name: base_name.into(), settings, names, analysis, n_values })
+    }
+
+    /// The overrides that set one evaluation's variables.
+    fn overrides(&self, eval: &Evaluation) -> Result<Vec<(String, f64)>, SetupError> {
+        let mut out = Vec::new();
+        for v in &eval.variables {
+            let key = self.settings.variables.get(&v.label).ok_or_else(|| {
+                SetupError::Request(format!(
+                    "variable `{}` is not mapped in [dakota] variables of {} (mapped: {})",
+                    v.label,
+                    self.base_name,
+                    self.settings.variables.keys().cloned().collect::<Vec<_>>().join(", ")
+                ))
+            })?;
+            let value = match &v.value {
+                VarValue::Real(x) => *x,
+                VarValue::Integer(i) => *i as f64,
+                VarValue::Str(s) => {
+                    return Err(SetupError::Request(format!("variable `{}` = {s:?}: only numeric variables can be mapped", v.label)))
+                }
+            };
+            out.push((key.clone(), value));
+        }
+        Ok(out)
+    }
+
+    /// Response values at the given key values: `Ok(Err(reason))` is a physical failure.
+    pub fn values_at(&self, assignments: &[(String, f64)]) -> Result<Result<Vec<f64>, String>, SetupError> {
+        let overrides: Vec<String> = assignments.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
+        let setup = match config::load(&self.base_text, &self.base_name, &overrides) {
+            Ok(s) => s,
+            Err(e @ ConfigError::Unstable { .. }) => return Ok(Err(e.to_string())),
+            Err(e) => return Err(e.into()),
+        };
+        let out = match execute(&setup, |_, _| {}) {
+            Ok(o) => o,
+            Err(e) => return Ok(Err(e.to_string())),
+        };
+        let an = analyze(&setup, &out.traces, &self.analysis).map_err(|e| SetupError::Analysis(e.to_string()))?;
+        Ok(responses::evaluate(&self.names, &an, &self.settings.targets))
+    }
+
+    /// Evaluate one parameters-file evaluation, honouring its active set vector.
+    pub fn evaluate(&self, eval: &Evaluation) -> Result<Outcome, SetupError> {
+        if eval.any_hessian() {
+            return Err(SetupError::Request("Hessians were requested (ASV bit 4): mlsm gives values and gradients only; use `no_hessians` in the deck".into()));
+        }
+        if eval.functions.len() != self.n_values {
+            return Err(SetupError::Request(format!(
+                "Dakota asks for {} functions but the responses configured in {} ({}) give {}",
+                eval.functions.len(),
+                self.base_name,
+                self.settings.responses.join(", "),
+                self.n_values
+            )));
+        }
+        let base = self.overrides(eval)?;
+        let mut resp = Responses::for_evaluation(eval);
+        let need_values = eval.any_value() || eval.any_gradient();
+        if !need_values {
+            return Ok(Outcome::Responses(resp));
+        }
+        let f0 = match self.values_at(&base)? {
+            Ok(v) => v,
+            Err(reason) => return Ok(Outcome::Fail(reason)),
+        };
+        let mut grads: Vec<Vec<f64>> = vec![Vec::new(); f0.len()];
+        if eval.any_gradient() {
+            // DVV ids are 1-based positions in the variables list.
+            let ids: Vec<usize> = eval.derivative_variables.iter().map(|d| d.id).collect();
+            let mut points = Vec::new();
+            for &id in &ids {
+                let j = id.checked_sub(1).filter(|&j| j < base.len()).ok_or_else(|| {
+                    SetupError::Request(format!("DVV id {id} does not name one of the {} variables", base.len()))
+                })?;
+                let h = self.settings.fd_step * base[j].1.abs().max(1e-8);
+                let steps: &[f64] = if self.settings.fd_central { &[1.0, -1.0] } else { &[1.0] };
+                for &s in steps {
+                    let mut p = base.clone();
+                    p[j].1 += s * h;
+                    points.push((j, s * h, p));
+                }
+            }
+            let results: Vec<Result<Result<Vec<f64>, String>, SetupError>> =
+                points.par_iter().map(|(_, _, p)| self.values_at(p)).collect();
+            let mut vals = Vec::with_capacity(results.len());
+            for r in results {
+                match r? {
+                    Ok(v) => vals.push(v),
+                    Err(reason) => return Ok(Outcome::Fail(format!("finite-difference point failed: {reason}"))),
+                }
+            }
+            let per = if self.settings.fd_central { 2 } else { 1 };
+            for (k, _) in ids.iter().enumerate() {
+                let h = points[k * per].1;
+                for (i, g) in grads.iter_mut().enumerate() {
+                    let d = if self.settings.fd_central {
+                        (vals[2 * k][i] - vals[2 * k + 1][i]) / (2.0 * h)
+                    } else {
+                        (vals[k][i] - f0[i]) / h
+                    };
+                    g.push(d);
+                }
+            }
+        }
+        for (i, f) in resp.functions.iter_mut().enumerate() {
+            if f.asv & 1 != 0 {
+                f.value = Some(f0[i]);
+            }
+            if f.asv & 2 != 0 {
+                f.gradient = Some(grads[i].clone());
+            }
+        }
+        Ok(Outcome::Responses(resp))
+    }
+}
