@@ -28,6 +28,7 @@ pub mod cli;
 pub mod config;
 pub mod dakota;
 pub mod error;
+pub mod fem;
 pub mod io;
 pub mod lattice;
 pub mod optim;
