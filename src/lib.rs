@@ -30,6 +30,7 @@ pub mod config;
 pub mod dakota;
 pub mod driver;
 pub mod error;
+pub mod fem;
 pub mod io;
 pub mod lattice;
 pub mod optim;
