@@ -331,3 +331,31 @@ fn results_do_not_depend_on_threads_or_simd() {
         );
     }
 }
+
+/// A point force changes the total momentum by exactly its impulse Σ F(t_n) Δt: the internal
+/// bond forces cancel pairwise (each bond is computed from both ends with the same arithmetic,
+/// so only rounding remains). Free edges, undamped.
+#[test]
+fn point_force_impulse_equals_momentum_change() {
+    let mut sp = spec(Domain::HalfDisc { radius: 2.0 }, EdgeCondition::Free, 0.01, 0.0);
+    let node = sp.lattice.nearest_node(0.0, 0.0).unwrap();
+    // A quarter cosine cycle (f = 1 MHz over T/2 = 0.25 µs): a net impulse of −A0/(2π f).
+    let wavelet = Wavelet::Cosine { amplitude: 5.0, frequency: 1.0, period: 0.5, delay: 0.1 };
+    sp.source = Some(Source { node, wavelet, mode: SourceMode::Force });
+    let mut sim = Simulation::new(sp);
+    let mut impulse = 0.0;
+    for n in 0..300 {
+        impulse += wavelet.value(n as f64 * 0.01).unwrap_or(0.0) * 0.01;
+        sim.step();
+    }
+    let (mut px, mut py) = (0.0, 0.0);
+    for &p in &sim.lattice.nodes {
+        px += M * sim.vx[p];
+        py += M * sim.vy[p];
+    }
+    // Rounding: ~1e-16 relative per force term, O(nodes · steps) terms of size ≤ |F|.
+    let tol = 1e-9 * impulse.abs().max(1.0);
+    assert!((py - impulse).abs() < tol, "p_y = {py}, impulse = {impulse}");
+    assert!(px.abs() < tol, "p_x = {px}");
+    assert!((impulse + 5.0 / (2.0 * std::f64::consts::PI)).abs() < 0.05, "impulse {impulse}");
+}
