@@ -86,10 +86,13 @@ fn default_fd_step() -> f64 {
 /// A setup error: no results file is written.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SetupError {
-    #[error("{0}")]
+    #[error(transparent)]
     Config(#[from] ConfigError),
     #[error("{source_name}: [dakota]: {message}")]
-    Dakota { source_name: String, message: String },
+    Dakota {
+        source_name: String,
+        message: String,
+    },
     #[error("parameters file: {0}")]
     Request(String),
     #[error("analysis: {0}")]
@@ -112,40 +115,64 @@ pub struct Driver {
     pub settings: DriverSettings,
     names: Vec<ResponseName>,
     analysis: AnalysisSettings,
-    /// Number of response values the configuration gives.
-    pub n_values: usize,
 }
 
 impl Driver {
     /// Parse and check the base configuration and its `[dakota]` table.
     pub fn new(base_text: &str, base_name: &str) -> Result<Driver, SetupError> {
         let raw = parse_config(base_text, base_name, &[])?;
-        let derr = |m: String| SetupError::Dakota { source_name: base_name.into(), message: m };
-        let table = raw.dakota.clone().ok_or_else(|| derr("the base configuration has no [dakota] table mapping variables and responses".into()))?;
+        let derr = |m: String| SetupError::Dakota {
+            source_name: base_name.into(),
+            message: m,
+        };
+        let table = raw.dakota.clone().ok_or_else(|| {
+            derr(
+                "the base configuration has no [dakota] table mapping variables and responses"
+                    .into(),
+            )
+        })?;
         let settings: DriverSettings = toml::Value::Table(table)
             .try_into()
             .map_err(|e: toml::de::Error| derr(e.to_string().trim().to_string()))?;
         if settings.responses.is_empty() {
-            return Err(derr("`responses` is empty: list the responses by position".into()));
+            return Err(derr(
+                "`responses` is empty: list the responses by position".into(),
+            ));
         }
         let mut names = Vec::new();
         for (k, n) in settings.responses.iter().enumerate() {
             names.push(ResponseName::parse(n).ok_or_else(|| {
-                derr(format!("`responses[{k}]` = {n:?}: unknown response; allowed: {}", responses::NAMES))
+                derr(format!(
+                    "`responses[{k}]` = {n:?}: unknown response; allowed: {}",
+                    responses::NAMES
+                ))
             })?);
         }
         if !(settings.fd_step.is_finite() && settings.fd_step > 0.0 && settings.fd_step < 0.5) {
-            return Err(derr(format!("`fd_step` = {}: must be in (0, 0.5)", settings.fd_step)));
+            return Err(derr(format!(
+                "`fd_step` = {}: must be in (0, 0.5)",
+                settings.fd_step
+            )));
         }
-        for (k, v) in [("targets.ratio", settings.targets.ratio), ("targets.c_p", settings.targets.c_p), ("targets.c_s", settings.targets.c_s)] {
+        for (k, v) in [
+            ("targets.ratio", settings.targets.ratio),
+            ("targets.c_p", settings.targets.c_p),
+            ("targets.c_s", settings.targets.c_s),
+        ] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(derr(format!("`{k}` = {v}: must be finite and > 0")));
             }
         }
-        let setup = Setup::from_raw(raw, base_name)?;
-        let analysis = AnalysisSettings::from_setup(&setup).map_err(|e| SetupError::Analysis(e.to_string()))?;
-        let n_values = responses::count(&names, responses::receiver_counts(&setup, &analysis));
-        Ok(Driver { base_text: base_text.into(), base_name: base_name.into(), settings, names, analysis, n_values })
+        // The full validation (lattice, Ω_max) happens per evaluation, with its variables set.
+        let analysis =
+            AnalysisSettings::from_raw(&raw).map_err(|e| SetupError::Analysis(e.to_string()))?;
+        Ok(Driver {
+            base_text: base_text.into(),
+            base_name: base_name.into(),
+            settings,
+            names,
+            analysis,
+        })
     }
 
     /// The overrides that set one evaluation's variables.
@@ -157,14 +184,22 @@ impl Driver {
                     "variable `{}` is not mapped in [dakota] variables of {} (mapped: {})",
                     v.label,
                     self.base_name,
-                    self.settings.variables.keys().cloned().collect::<Vec<_>>().join(", ")
+                    self.settings
+                        .variables
+                        .keys()
+                        .cloned()
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ))
             })?;
             let value = match &v.value {
                 VarValue::Real(x) => *x,
                 VarValue::Integer(i) => *i as f64,
                 VarValue::Str(s) => {
-                    return Err(SetupError::Request(format!("variable `{}` = {s:?}: only numeric variables can be mapped", v.label)))
+                    return Err(SetupError::Request(format!(
+                        "variable `{}` = {s:?}: only numeric variables can be mapped",
+                        v.label
+                    )))
                 }
             };
             out.push((key.clone(), value));
@@ -172,20 +207,55 @@ impl Driver {
         Ok(out)
     }
 
-    /// Response values at the given key values: `Ok(Err(reason))` is a physical failure.
-    pub fn values_at(&self, assignments: &[(String, f64)]) -> Result<Result<Vec<f64>, String>, SetupError> {
-        let overrides: Vec<String> = assignments.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
-        let setup = match config::load(&self.base_text, &self.base_name, &overrides) {
-            Ok(s) => s,
-            Err(e @ ConfigError::Unstable { .. }) => return Ok(Err(e.to_string())),
-            Err(e) => return Err(e.into()),
-        };
-        let out = match execute(&setup, |_, _| {}) {
+    /// The validated setup at the given key values: `Ok(Err(reason))` is a physical failure
+    /// (Δt above Δt_cr for these inputs).
+    pub fn setup_at(
+        &self,
+        assignments: &[(String, f64)],
+    ) -> Result<Result<Setup, String>, SetupError> {
+        let overrides: Vec<String> = assignments
+            .iter()
+            .map(|(k, v)| format!("{k}={v:?}"))
+            .collect();
+        match config::load(&self.base_text, &self.base_name, &overrides) {
+            Ok(s) => Ok(Ok(s)),
+            Err(e @ ConfigError::Unstable { .. }) => Ok(Err(e.to_string())),
+            Err(e) => Err(e.into()),
+        }
+    }
+
+    /// Response values of a validated setup: `Err(reason)` is a physical failure.
+    pub fn values_of(&self, setup: &Setup) -> Result<Result<Vec<f64>, String>, SetupError> {
+        let out = match execute(setup, |_, _| {}) {
             Ok(o) => o,
             Err(e) => return Ok(Err(e.to_string())),
         };
-        let an = analyze(&setup, &out.traces, &self.analysis).map_err(|e| SetupError::Analysis(e.to_string()))?;
-        Ok(responses::evaluate(&self.names, &an, &self.settings.targets))
+        let an = analyze(setup, &out.traces, &self.analysis)
+            .map_err(|e| SetupError::Analysis(e.to_string()))?;
+        Ok(responses::evaluate(
+            &self.names,
+            &an,
+            &self.settings.targets,
+        ))
+    }
+
+    /// Response values at the given key values: `Ok(Err(reason))` is a physical failure.
+    pub fn values_at(
+        &self,
+        assignments: &[(String, f64)],
+    ) -> Result<Result<Vec<f64>, String>, SetupError> {
+        match self.setup_at(assignments)? {
+            Ok(setup) => self.values_of(&setup),
+            Err(reason) => Ok(Err(reason)),
+        }
+    }
+
+    /// How many values the responses give for a setup (its receivers decide).
+    pub fn count_for(&self, setup: &Setup) -> usize {
+        responses::count(
+            &self.names,
+            responses::receiver_counts(setup, &self.analysis),
+        )
     }
 
     /// Evaluate one parameters-file evaluation, honouring its active set vector.
@@ -193,22 +263,27 @@ impl Driver {
         if eval.any_hessian() {
             return Err(SetupError::Request("Hessians were requested (ASV bit 4): mlsm gives values and gradients only; use `no_hessians` in the deck".into()));
         }
-        if eval.functions.len() != self.n_values {
+        let base = self.overrides(eval)?;
+        let mut resp = Responses::for_evaluation(eval);
+        let setup = match self.setup_at(&base)? {
+            Ok(s) => s,
+            Err(reason) => return Ok(Outcome::Fail(reason)),
+        };
+        // Mapped variables can move receivers (e.g. the spacing), so count for this setup.
+        let n_values = self.count_for(&setup);
+        if eval.functions.len() != n_values {
             return Err(SetupError::Request(format!(
                 "Dakota asks for {} functions but the responses configured in {} ({}) give {}",
                 eval.functions.len(),
                 self.base_name,
                 self.settings.responses.join(", "),
-                self.n_values
+                n_values
             )));
         }
-        let base = self.overrides(eval)?;
-        let mut resp = Responses::for_evaluation(eval);
-        let need_values = eval.any_value() || eval.any_gradient();
-        if !need_values {
+        if !(eval.any_value() || eval.any_gradient()) {
             return Ok(Outcome::Responses(resp));
         }
-        let f0 = match self.values_at(&base)? {
+        let f0 = match self.values_of(&setup)? {
             Ok(v) => v,
             Err(reason) => return Ok(Outcome::Fail(reason)),
         };
@@ -218,24 +293,40 @@ impl Driver {
             let ids: Vec<usize> = eval.derivative_variables.iter().map(|d| d.id).collect();
             let mut points = Vec::new();
             for &id in &ids {
-                let j = id.checked_sub(1).filter(|&j| j < base.len()).ok_or_else(|| {
-                    SetupError::Request(format!("DVV id {id} does not name one of the {} variables", base.len()))
-                })?;
+                let j = id
+                    .checked_sub(1)
+                    .filter(|&j| j < base.len())
+                    .ok_or_else(|| {
+                        SetupError::Request(format!(
+                            "DVV id {id} does not name one of the {} variables",
+                            base.len()
+                        ))
+                    })?;
                 let h = self.settings.fd_step * base[j].1.abs().max(1e-8);
-                let steps: &[f64] = if self.settings.fd_central { &[1.0, -1.0] } else { &[1.0] };
+                let steps: &[f64] = if self.settings.fd_central {
+                    &[1.0, -1.0]
+                } else {
+                    &[1.0]
+                };
                 for &s in steps {
                     let mut p = base.clone();
                     p[j].1 += s * h;
                     points.push((j, s * h, p));
                 }
             }
-            let results: Vec<Result<Result<Vec<f64>, String>, SetupError>> =
-                points.par_iter().map(|(_, _, p)| self.values_at(p)).collect();
+            let results: Vec<Result<Result<Vec<f64>, String>, SetupError>> = points
+                .par_iter()
+                .map(|(_, _, p)| self.values_at(p))
+                .collect();
             let mut vals = Vec::with_capacity(results.len());
             for r in results {
                 match r? {
                     Ok(v) => vals.push(v),
-                    Err(reason) => return Ok(Outcome::Fail(format!("finite-difference point failed: {reason}"))),
+                    Err(reason) => {
+                        return Ok(Outcome::Fail(format!(
+                            "finite-difference point failed: {reason}"
+                        )))
+                    }
                 }
             }
             let per = if self.settings.fd_central { 2 } else { 1 };

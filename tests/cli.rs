@@ -217,14 +217,15 @@ fn run_writes_every_output_in_its_documented_format() {
         && r.iter()
             .skip(5)
             .all(|v| v.parse::<f64>().is_ok_and(f64::is_finite))));
-    // The point receiver is snapped to a node within half a spacing and reported as such.
+    // The point receiver is snapped to a node within d/√3 (the farthest a point can be from its
+    // nearest node) and reported as such.
     let rec = &run["receivers"][7];
     assert_eq!(rec["id"], "p00");
     let (sx, sy) = (
         rec["snapped_mm"][0].as_f64().unwrap(),
         rec["snapped_mm"][1].as_f64().unwrap(),
     );
-    assert!(((sx - 1.0).powi(2) + (sy + 2.0).powi(2)).sqrt() <= 0.1 + 1e-12);
+    assert!(((sx - 1.0).powi(2) + (sy + 2.0).powi(2)).sqrt() <= 0.2 / 3f64.sqrt() + 1e-12);
     for key in [
         "dt_us",
         "dt_crit_us",

@@ -24,7 +24,9 @@ fn dakota() -> Option<PathBuf> {
     }
     let venv = root().join(".venv/bin/dakota");
     let on_path = std::env::var_os("PATH").and_then(|paths| {
-        std::env::split_paths(&paths).map(|d| d.join("dakota")).find(|p| p.is_file())
+        std::env::split_paths(&paths)
+            .map(|d| d.join("dakota"))
+            .find(|p| p.is_file())
     });
     on_path.or_else(|| venv.is_file().then_some(venv))
 }
@@ -45,7 +47,11 @@ fn require_dakota(test: &str) -> Option<PathBuf> {
 /// A scratch directory holding the CI base configuration.
 fn workdir() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
-    std::fs::copy(root().join("dakota/ci_copper.toml"), dir.path().join("ci_copper.toml")).unwrap();
+    std::fs::copy(
+        root().join("dakota/ci_copper.toml"),
+        dir.path().join("ci_copper.toml"),
+    )
+    .unwrap();
     dir
 }
 
@@ -62,14 +68,21 @@ fn params_file(vars: &[(&str, f64)], nfun: usize, asv: u8) -> String {
     for (i, (k, _)) in vars.iter().enumerate() {
         s += &format!("{:>43} DVV_{}:{k}\n", i + 1, i + 1);
     }
-    s += &format!("{:>43} analysis_components\n{:>43} eval_id\n{:>43} metadata\n", 0, 1, 0);
+    s += &format!(
+        "{:>43} analysis_components\n{:>43} eval_id\n{:>43} metadata\n",
+        0, 1, 0
+    );
     s
 }
 
 fn run_driver(dir: &Path, config: &str, params: &str) -> (std::process::Output, Option<String>) {
     std::fs::write(dir.join("params.in"), params).unwrap();
     let _ = std::fs::remove_file(dir.join("results.out"));
-    let o = mlsm().current_dir(dir).args(["dakota", "--config", config, "params.in", "results.out"]).output().unwrap();
+    let o = mlsm()
+        .current_dir(dir)
+        .args(["dakota", "--config", config, "params.in", "results.out"])
+        .output()
+        .unwrap();
     let res = std::fs::read_to_string(dir.join("results.out")).ok();
     (o, res)
 }
@@ -81,11 +94,31 @@ fn setup_errors_write_no_results_and_name_the_item() {
     let dir = workdir();
     let ok = params_file(&TABLE2, 5, 1);
     let cases: Vec<(String, String, &str)> = vec![
-        ("missing.toml".into(), ok.clone(), "cannot read the base configuration missing.toml"),
-        ("ci_copper.toml".into(), params_file(&[("zeta", 0.1), ("bogus", 1.0), ("inertia", 0.3)], 5, 1), "variable `bogus` is not mapped"),
-        ("ci_copper.toml".into(), params_file(&TABLE2, 6, 1), "Dakota asks for 6 functions but the responses configured"),
-        ("ci_copper.toml".into(), params_file(&[("zeta", 1.5), ("xi", 0.2), ("inertia", 0.3)], 5, 1), "`damping.zeta` = 1.5: must be in [0, 1]"),
-        ("ci_copper.toml".into(), params_file(&TABLE2, 5, 5), "Hessians were requested"),
+        (
+            "missing.toml".into(),
+            ok.clone(),
+            "cannot read the base configuration missing.toml",
+        ),
+        (
+            "ci_copper.toml".into(),
+            params_file(&[("zeta", 0.1), ("bogus", 1.0), ("inertia", 0.3)], 5, 1),
+            "variable `bogus` is not mapped",
+        ),
+        (
+            "ci_copper.toml".into(),
+            params_file(&TABLE2, 6, 1),
+            "Dakota asks for 6 functions but the responses configured",
+        ),
+        (
+            "ci_copper.toml".into(),
+            params_file(&[("zeta", 1.5), ("xi", 0.2), ("inertia", 0.3)], 5, 1),
+            "`damping.zeta` = 1.5: must be in [0, 1]",
+        ),
+        (
+            "ci_copper.toml".into(),
+            params_file(&TABLE2, 5, 5),
+            "Hessians were requested",
+        ),
     ];
     for (cfg, params, frag) in cases {
         let (o, res) = run_driver(dir.path(), &cfg, &params);
@@ -96,7 +129,11 @@ fn setup_errors_write_no_results_and_name_the_item() {
     }
     // No --config at all.
     std::fs::write(dir.path().join("params.in"), &ok).unwrap();
-    let o = mlsm().current_dir(dir.path()).args(["dakota", "params.in", "results.out"]).output().unwrap();
+    let o = mlsm()
+        .current_dir(dir.path())
+        .args(["dakota", "params.in", "results.out"])
+        .output()
+        .unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("no base configuration"));
 }
@@ -105,7 +142,11 @@ fn setup_errors_write_no_results_and_name_the_item() {
 fn unstable_inputs_are_a_physical_failure() {
     let dir = workdir();
     // I = 0.01 mg·mm² puts Ω_r at 432 rad/µs, so the fixed Δt = 20 ns exceeds Δt_cr.
-    let (o, res) = run_driver(dir.path(), "ci_copper.toml", &params_file(&[("zeta", 0.1), ("xi", 0.2), ("inertia", 0.01)], 5, 1));
+    let (o, res) = run_driver(
+        dir.path(),
+        "ci_copper.toml",
+        &params_file(&[("zeta", 0.1), ("xi", 0.2), ("inertia", 0.01)], 5, 1),
+    );
     assert!(o.status.success());
     assert_eq!(res.as_deref().map(str::trim), Some("FAIL"));
     assert!(String::from_utf8_lossy(&o.stderr).contains("critical step"));
@@ -117,27 +158,52 @@ fn driver_values_and_gradients_match_standalone_runs_bit_for_bit() {
     let (o, res) = run_driver(dir.path(), "ci_copper.toml", &params_file(&TABLE2, 5, 3));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let res = res.unwrap();
-    let values: Vec<f64> = res.lines().take(5).map(|l| l.split_whitespace().next().unwrap().parse().unwrap()).collect();
+    let values: Vec<f64> = res
+        .lines()
+        .take(5)
+        .map(|l| l.split_whitespace().next().unwrap().parse().unwrap())
+        .collect();
     let grads: Vec<Vec<f64>> = res
         .lines()
         .skip(5)
-        .map(|l| l.trim().trim_start_matches('[').trim_end_matches(']').split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .map(|l| {
+            l.trim()
+                .trim_start_matches('[')
+                .trim_end_matches(']')
+                .split_whitespace()
+                .map(|v| v.parse().unwrap())
+                .collect()
+        })
         .collect();
     assert_eq!(grads.len(), 5);
     // The same inputs through `mlsm run`.
     let ratios = |sets: &[String], name: &str| -> Vec<f64> {
         let out = dir.path().join(name);
         let mut c = mlsm();
-        c.current_dir(dir.path()).args(["run", "ci_copper.toml", "-q", "--out"]).arg(&out);
+        c.current_dir(dir.path())
+            .args(["run", "ci_copper.toml", "-q", "--out"])
+            .arg(&out);
         for s in sets {
             c.args(["--set", s]);
         }
         let o = c.output().unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let an: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("analysis.json")).unwrap()).unwrap();
-        an["ratios_pr"].as_array().unwrap().iter().map(|r| r["ratio"].as_f64().unwrap()).collect()
+        let an: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("analysis.json")).unwrap()).unwrap();
+        an["ratios_pr"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|r| r["ratio"].as_f64().unwrap())
+            .collect()
     };
-    let sets = |x: [f64; 3]| vec![format!("damping.zeta={:?}", x[0]), format!("lattice.stiffness_ratio={:?}", x[1]), format!("lattice.inertia={:?}", x[2])];
+    let sets = |x: [f64; 3]| {
+        vec![
+            format!("damping.zeta={:?}", x[0]),
+            format!("lattice.stiffness_ratio={:?}", x[1]),
+            format!("lattice.inertia={:?}", x[2]),
+        ]
+    };
     let base = [0.12, 0.2, 0.3107];
     let r0 = ratios(&sets(base), "base");
     let target = 1.9304;
@@ -160,7 +226,11 @@ fn driver_values_and_gradients_match_standalone_runs_bit_for_bit() {
 #[test]
 fn inspect_prints_parsed_evaluations() {
     let fixture = root().join("tests/data/dakota-params/standard_batch_size3.in");
-    let o = mlsm().args(["dakota", "inspect"]).arg(&fixture).output().unwrap();
+    let o = mlsm()
+        .args(["dakota", "inspect"])
+        .arg(&fixture)
+        .output()
+        .unwrap();
     assert!(o.status.success());
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let evals = v.as_array().unwrap();
@@ -171,10 +241,25 @@ fn inspect_prints_parsed_evaluations() {
 
 /// Run a deck with the real Dakota in `dir`, with `mlsm` on PATH. Returns stdout+stderr.
 fn run_dakota(dakota: &Path, dir: &Path, deck: &str) -> String {
-    let bin = Path::new(env!("CARGO_BIN_EXE_mlsm")).parent().unwrap().to_path_buf();
-    let path = std::env::join_paths(std::iter::once(bin).chain(std::env::split_paths(&std::env::var_os("PATH").unwrap_or_default()))).unwrap();
-    let o = Command::new(dakota).current_dir(dir).env("PATH", path).args(["-i", deck]).output().unwrap();
-    let log = format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    let bin = Path::new(env!("CARGO_BIN_EXE_mlsm"))
+        .parent()
+        .unwrap()
+        .to_path_buf();
+    let path = std::env::join_paths(std::iter::once(bin).chain(std::env::split_paths(
+        &std::env::var_os("PATH").unwrap_or_default(),
+    )))
+    .unwrap();
+    let o = Command::new(dakota)
+        .current_dir(dir)
+        .env("PATH", path)
+        .args(["-i", deck])
+        .output()
+        .unwrap();
+    let log = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert!(o.status.success(), "dakota -i {deck} failed:\n{log}");
     log
 }
@@ -183,9 +268,20 @@ fn run_dakota(dakota: &Path, dir: &Path, deck: &str) -> String {
 fn tabular(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
-    let header: Vec<String> = lines.next().unwrap().split_whitespace().map(String::from).collect();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split_whitespace()
+        .map(String::from)
+        .collect();
     let rows = lines
-        .map(|l| l.split_whitespace().enumerate().filter(|(i, _)| *i != 1).map(|(_, v)| v.parse().unwrap()).collect())
+        .map(|l| {
+            l.split_whitespace()
+                .enumerate()
+                .filter(|(i, _)| *i != 1)
+                .map(|(_, v)| v.parse().unwrap())
+                .collect()
+        })
         .collect();
     (header, rows)
 }
@@ -200,42 +296,83 @@ const POINTS: &str = "0.12 0.2 0.3107  0.1 0.25 0.5  0.05 0.3 1.0  0.2 0.15 2.0"
 
 #[test]
 fn real_dakota_concurrent_work_directories_match_serial() {
-    let Some(dk) = require_dakota("real_dakota_concurrent_work_directories_match_serial") else { return };
+    let Some(dk) = require_dakota("real_dakota_concurrent_work_directories_match_serial") else {
+        return;
+    };
     let dir = workdir();
-    std::fs::write(dir.path().join("serial.in"), study_deck("serial", "", "", POINTS)).unwrap();
+    std::fs::write(
+        dir.path().join("serial.in"),
+        study_deck("serial", "", "", POINTS),
+    )
+    .unwrap();
     let conc = "      work_directory named 'wd' directory_tag\n        link_files = 'ci_copper.toml'\n        directory_save\n    asynchronous evaluation_concurrency = 2\n";
-    std::fs::write(dir.path().join("conc.in"), study_deck("conc", conc, "", POINTS)).unwrap();
+    std::fs::write(
+        dir.path().join("conc.in"),
+        study_deck("conc", conc, "", POINTS),
+    )
+    .unwrap();
     run_dakota(&dk, dir.path(), "serial.in");
     run_dakota(&dk, dir.path(), "conc.in");
     let (hs, serial) = tabular(&dir.path().join("serial.dat"));
     let (hc, conc) = tabular(&dir.path().join("conc.dat"));
     assert_eq!(hs, hc);
     assert_eq!(serial.len(), 4);
-    assert_eq!(serial, conc, "concurrent evaluations in work directories differ from the serial run");
+    assert_eq!(
+        serial, conc,
+        "concurrent evaluations in work directories differ from the serial run"
+    );
     assert!(dir.path().join("wd.1").is_dir() && dir.path().join("wd.4").is_dir());
 }
 
 #[test]
 fn real_dakota_failure_capture_recover() {
-    let Some(dk) = require_dakota("real_dakota_failure_capture_recover") else { return };
+    let Some(dk) = require_dakota("real_dakota_failure_capture_recover") else {
+        return;
+    };
     let dir = workdir();
     // The second point (I = 0.01) is unstable at the deck's fixed Δt: the driver writes FAIL.
-    let deck = study_deck("recover", "", "    failure_capture recover -1 -2 -3 -4 -5\n", "0.12 0.2 0.3107  0.12 0.2 0.01  0.12 0.2 0.5");
+    let deck = study_deck(
+        "recover",
+        "",
+        "    failure_capture recover -1 -2 -3 -4 -5\n",
+        "0.12 0.2 0.3107  0.12 0.2 0.01  0.12 0.2 0.5",
+    );
     std::fs::write(dir.path().join("recover.in"), deck).unwrap();
     let log = run_dakota(&dk, dir.path(), "recover.in");
-    assert!(log.contains("Failure captured: recovering with specified function values for evaluation 2"), "{log}");
+    assert!(
+        log.contains(
+            "Failure captured: recovering with specified function values for evaluation 2"
+        ),
+        "{log}"
+    );
     let (_, rows) = tabular(&dir.path().join("recover.dat"));
     assert_eq!(rows.len(), 3);
     assert_eq!(&rows[1][4..], &[-1.0, -2.0, -3.0, -4.0, -5.0]);
-    assert!(rows[0][4..].iter().chain(&rows[2][4..]).all(|v| v.abs() < 0.5), "{rows:?}");
+    assert!(
+        rows[0][4..]
+            .iter()
+            .chain(&rows[2][4..])
+            .all(|v| v.abs() < 0.5),
+        "{rows:?}"
+    );
 }
 
 #[test]
 fn real_dakota_batch_interface() {
-    let Some(dk) = require_dakota("real_dakota_batch_interface") else { return };
+    let Some(dk) = require_dakota("real_dakota_batch_interface") else {
+        return;
+    };
     let dir = workdir();
-    std::fs::write(dir.path().join("serial.in"), study_deck("serial", "", "", POINTS)).unwrap();
-    std::fs::write(dir.path().join("batch.in"), study_deck("batch", "    batch\n      size = 3\n", "", POINTS)).unwrap();
+    std::fs::write(
+        dir.path().join("serial.in"),
+        study_deck("serial", "", "", POINTS),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path().join("batch.in"),
+        study_deck("batch", "    batch\n      size = 3\n", "", POINTS),
+    )
+    .unwrap();
     run_dakota(&dk, dir.path(), "serial.in");
     run_dakota(&dk, dir.path(), "batch.in");
     let (_, serial) = tabular(&dir.path().join("serial.dat"));

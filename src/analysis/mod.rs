@@ -183,7 +183,12 @@ impl AnalysisSettings {
 
     /// The settings of a configuration's `[analysis]` table (defaults when absent).
     pub fn from_setup(setup: &Setup) -> Result<AnalysisSettings, AnalysisError> {
-        let s: AnalysisSettings = match &setup.raw.analysis {
+        Self::from_raw(&setup.raw)
+    }
+
+    /// The same from the raw configuration.
+    pub fn from_raw(raw: &crate::config::RawConfig) -> Result<AnalysisSettings, AnalysisError> {
+        let s: AnalysisSettings = match &raw.analysis {
             None => AnalysisSettings::default(),
             Some(t) => toml::Value::Table(t.clone())
                 .try_into()

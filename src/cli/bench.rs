@@ -26,9 +26,16 @@ pub struct BenchArgs {
     /// One JSON object per thread count instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Measure the Dakota driver's per-evaluation overhead instead (everything but the time
+    /// stepping: process start, parsing, lattice build and Δt_cr, set-up, analysis, writing).
+    #[arg(long)]
+    pub driver_overhead: bool,
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
+    if a.driver_overhead {
+        return driver_overhead(&a);
+    }
     let mut src = a.source.clone();
     // Damping on, as in the paper's runs.
     if src.config.is_none() && src.preset.is_none() {
@@ -81,6 +88,120 @@ pub fn run(a: BenchArgs) -> Result<()> {
                 rss.unwrap_or(0) as f64 / 1e6
             );
         }
+    }
+    Ok(())
+}
+
+/// The paper model as a driver base configuration, with a buried receiver line and the ratio
+/// residuals as responses (the copper deck's layout).
+fn overhead_base() -> String {
+    let mut text = crate::config::preset_text("paper-table2")
+        .unwrap_or_default()
+        .to_string();
+    text = text.replace("delay = 0.0 ", "delay = 0.5 ");
+    text = text.replace("points = []", "points = [[2.828, -2.828], [4.243, -4.243], [5.657, -5.657], [7.071, -7.071], [8.485, -8.485], [9.899, -9.899]]");
+    text = text.replace("surface = { start = 0.0, stop = 20.0, step = 2.0 }", "");
+    text.push_str("\n[analysis]\nmin_distance = 1.0\n\n[dakota]\nvariables = { zeta = \"damping.zeta\", xi = \"lattice.stiffness_ratio\", inertia = \"lattice.inertia\" }\nresponses = [\"ps_ratio_residuals\"]\n");
+    text
+}
+
+fn driver_overhead(a: &BenchArgs) -> Result<()> {
+    use crate::analysis::{analyze, AnalysisSettings};
+    use crate::dakota::params::parse_parameters;
+    use crate::dakota::results::{write_results, Responses};
+    use crate::driver::Driver;
+    let base = overhead_base();
+    let params = "                                          3 variables\n                      1.200000000000000e-01 zeta\n                      2.000000000000000e-01 xi\n                      4.000000000000000e-02 inertia\n                                          6 functions\n                                          1 ASV_1:least_sq_term_1\n                                          1 ASV_2:least_sq_term_2\n                                          1 ASV_3:least_sq_term_3\n                                          1 ASV_4:least_sq_term_4\n                                          1 ASV_5:least_sq_term_5\n                                          1 ASV_6:least_sq_term_6\n                                          3 derivative_variables\n                                          1 DVV_1:zeta\n                                          2 DVV_2:xi\n                                          3 DVV_3:inertia\n                                          0 analysis_components\n                                          1 eval_id\n                                          0 metadata\n";
+    let reps = a.repeat.max(1) as usize * 5;
+    let dir = tempfile::tempdir()?;
+    // Traces to analyse come from one untimed run.
+    let driver = Driver::new(&base, "overhead")?;
+    let vals = [
+        ("damping.zeta".to_string(), 0.12),
+        ("lattice.stiffness_ratio".to_string(), 0.2),
+        ("lattice.inertia".to_string(), 0.04),
+    ];
+    let setup = driver.setup_at(&vals)?.map_err(anyhow::Error::msg)?;
+    let out = crate::sim::run::execute(&setup, |_, _| {})?;
+    let settings = AnalysisSettings::from_setup(&setup).map_err(anyhow::Error::msg)?;
+    let mut best = [f64::INFINITY; 6];
+    for _ in 0..reps {
+        let t = Instant::now();
+        let d = Driver::new(&base, "overhead")?;
+        let t1 = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let evals = parse_parameters(params).map_err(anyhow::Error::msg)?;
+        let t2 = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let s = d.setup_at(&vals)?.map_err(anyhow::Error::msg)?;
+        let t3 = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let sim = Simulation::new(s.model());
+        let t4 = t.elapsed().as_secs_f64();
+        drop(sim);
+        let t = Instant::now();
+        let an = analyze(&s, &out.traces, &settings)?;
+        let values = crate::analysis::responses::evaluate(
+            &[crate::analysis::responses::ResponseName::PsRatioResiduals],
+            &an,
+            &Default::default(),
+        )
+        // Only the cost matters here; a missing pick gives zeros.
+        .unwrap_or_else(|_| vec![0.0; 6]);
+        let t5 = t.elapsed().as_secs_f64();
+        let t = Instant::now();
+        let mut r = Responses::for_evaluation(&evals[0]);
+        for (f, v) in r.functions.iter_mut().zip(&values) {
+            f.value = Some(*v);
+        }
+        let body = write_results(&r, crate::dakota::results::ResultsFormat::Standard)
+            .map_err(anyhow::Error::msg)?;
+        crate::io::write_atomic(&dir.path().join("results.out"), body.as_bytes())?;
+        let t6 = t.elapsed().as_secs_f64();
+        for (b, v) in best.iter_mut().zip([t1, t2, t3, t4, t5, t6]) {
+            *b = b.min(v);
+        }
+    }
+    // Process start and exit of this binary.
+    let exe = std::env::current_exe()?;
+    let mut start = f64::INFINITY;
+    for _ in 0..reps {
+        let t = Instant::now();
+        std::process::Command::new(&exe).arg("--version").output()?;
+        start = start.min(t.elapsed().as_secs_f64());
+    }
+    let names = [
+        "base config + [dakota]",
+        "parameters file",
+        "setup: lattice + Δt_cr",
+        "simulation set-up",
+        "analysis + responses",
+        "results write",
+    ];
+    let total: f64 = best.iter().sum::<f64>() + start;
+    if a.json {
+        let mut m = serde_json::Map::new();
+        m.insert("process_start_ms".into(), json!(start * 1e3));
+        for (n, b) in names.iter().zip(best) {
+            m.insert(format!("{n}_ms"), json!(b * 1e3));
+        }
+        m.insert("total_ms".into(), json!(total * 1e3));
+        m.insert("nodes".into(), json!(setup.lattice.node_count()));
+        println!("{}", serde_json::Value::Object(m));
+    } else {
+        println!(
+            "Dakota driver overhead per evaluation, paper model ({} nodes), best of {reps}:",
+            setup.lattice.node_count()
+        );
+        println!("  {:<26} {:>7.2} ms", "process start + exit", start * 1e3);
+        for (n, b) in names.iter().zip(best) {
+            println!("  {n:<26} {:>7.2} ms", b * 1e3);
+        }
+        println!(
+            "  {:<26} {:>7.2} ms (time stepping excluded)",
+            "total",
+            total * 1e3
+        );
     }
     Ok(())
 }

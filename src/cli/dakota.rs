@@ -58,8 +58,10 @@ fn setup(msg: impl Into<String>) -> anyhow::Error {
 
 pub fn run(a: DakotaArgs) -> Result<()> {
     if let Some(DakotaCommand::Inspect { params }) = &a.command {
-        let text = std::fs::read_to_string(params).with_context(|| format!("cannot read {}", params.display()))?;
-        let evals = parse_parameters(&text).map_err(|e| super::InputError(format!("{}: {e}", params.display())))?;
+        let text = std::fs::read_to_string(params)
+            .with_context(|| format!("cannot read {}", params.display()))?;
+        let evals = parse_parameters(&text)
+            .map_err(|e| super::InputError(format!("{}: {e}", params.display())))?;
         return emit(&(serde_json::to_string_pretty(&evals)? + "\n"));
     }
     a.threads.install()?;
@@ -71,17 +73,39 @@ pub fn run(a: DakotaArgs) -> Result<()> {
         },
         _ => return Err(setup("expected two files, PARAMS RESULTS")),
     };
-    let base = a.config.as_ref().ok_or_else(|| setup("no base configuration: give --config BASE.toml with a [dakota] table"))?;
-    let base_text = std::fs::read_to_string(base).map_err(|e| setup(format!("cannot read the base configuration {}: {e}", base.display())))?;
-    let driver = Driver::new(&base_text, &base.display().to_string()).map_err(|e| setup(e.to_string()))?;
-    let text = std::fs::read_to_string(&params).map_err(|e| setup(format!("cannot read the parameters file {}: {e}", params.display())))?;
+    let base = a.config.as_ref().ok_or_else(|| {
+        setup("no base configuration: give --config BASE.toml with a [dakota] table")
+    })?;
+    let base_text = std::fs::read_to_string(base).map_err(|e| {
+        setup(format!(
+            "cannot read the base configuration {}: {e}",
+            base.display()
+        ))
+    })?;
+    let driver =
+        Driver::new(&base_text, &base.display().to_string()).map_err(|e| setup(e.to_string()))?;
+    let text = std::fs::read_to_string(&params).map_err(|e| {
+        setup(format!(
+            "cannot read the parameters file {}: {e}",
+            params.display()
+        ))
+    })?;
     let evals = parse_parameters(&text).map_err(|e| setup(format!("{}: {e}", params.display())))?;
     let format = driver.settings.results_format.format();
     let mut outcomes = Vec::with_capacity(evals.len());
     for ev in &evals {
-        let o = driver.evaluate(ev).map_err(|e| setup(format!("{} (eval_id {}): {e}", params.display(), ev.eval_id)))?;
+        let o = driver.evaluate(ev).map_err(|e| {
+            setup(format!(
+                "{} (eval_id {}): {e}",
+                params.display(),
+                ev.eval_id
+            ))
+        })?;
         if let Outcome::Fail(reason) = &o {
-            eprintln!("mlsm dakota: evaluation {} failed physically: {reason}", ev.eval_id);
+            eprintln!(
+                "mlsm dakota: evaluation {} failed physically: {reason}",
+                ev.eval_id
+            );
         }
         outcomes.push(o);
     }

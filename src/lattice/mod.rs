@@ -274,8 +274,8 @@ impl Lattice {
         }
     }
 
-    /// The node nearest to (x, y) (mm), or `None` when the point is outside the domain by more
-    /// than half a spacing.
+    /// The node nearest to (x, y) (mm), or `None` when no node lies within d/√3 (the farthest any
+    /// point inside the lattice can be from its nearest node).
     pub fn nearest_node(&self, x: f64, y: f64) -> Option<usize> {
         let h = self.row_spacing();
         let jf = (y - self.y0) / h;
@@ -306,7 +306,8 @@ impl Lattice {
                 }
             }
         }
-        best.filter(|(r2, _)| r2.sqrt() <= 0.5 * self.d * (1.0 + 1e-9))
+        // No point of the plane is farther than d/√3 (a triangle's circumradius) from a node.
+        best.filter(|(r2, _)| r2.sqrt() <= self.d / 3f64.sqrt() * (1.0 + 1e-9))
             .map(|(_, p)| p)
     }
 

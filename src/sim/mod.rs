@@ -232,7 +232,7 @@ impl Simulation {
             nx: vec![0.0; total],
             ny: vec![0.0; total],
             nt: vec![0.0; total],
-            prev_v: [vec![0.0; total], vec![0.0; total], vec![0.0; total]],
+            prev_v: [Vec::new(), Vec::new(), Vec::new()],
             step: 0,
             simd: detect_simd(),
             lattice: lat,
@@ -467,6 +467,10 @@ impl Simulation {
     /// energy from the average of the half-step velocities on either side (synchronised).
     pub fn step_with_energy(&mut self) -> EnergySample {
         let t = self.time();
+        if self.prev_v[0].len() != self.vx.len() {
+            // Allocated on first use, outside the time loop's steady state.
+            self.prev_v = [self.vx.clone(), self.vy.clone(), self.w.clone()];
+        }
         self.prev_v[0].copy_from_slice(&self.vx);
         self.prev_v[1].copy_from_slice(&self.vy);
         self.prev_v[2].copy_from_slice(&self.w);

@@ -337,11 +337,25 @@ fn results_do_not_depend_on_threads_or_simd() {
 /// so only rounding remains). Free edges, undamped.
 #[test]
 fn point_force_impulse_equals_momentum_change() {
-    let mut sp = spec(Domain::HalfDisc { radius: 2.0 }, EdgeCondition::Free, 0.01, 0.0);
+    let mut sp = spec(
+        Domain::HalfDisc { radius: 2.0 },
+        EdgeCondition::Free,
+        0.01,
+        0.0,
+    );
     let node = sp.lattice.nearest_node(0.0, 0.0).unwrap();
     // A quarter cosine cycle (f = 1 MHz over T/2 = 0.25 µs): a net impulse of −A0/(2π f).
-    let wavelet = Wavelet::Cosine { amplitude: 5.0, frequency: 1.0, period: 0.5, delay: 0.1 };
-    sp.source = Some(Source { node, wavelet, mode: SourceMode::Force });
+    let wavelet = Wavelet::Cosine {
+        amplitude: 5.0,
+        frequency: 1.0,
+        period: 0.5,
+        delay: 0.1,
+    };
+    sp.source = Some(Source {
+        node,
+        wavelet,
+        mode: SourceMode::Force,
+    });
     let mut sim = Simulation::new(sp);
     let mut impulse = 0.0;
     for n in 0..300 {
@@ -355,7 +369,13 @@ fn point_force_impulse_equals_momentum_change() {
     }
     // Rounding: ~1e-16 relative per force term, O(nodes · steps) terms of size ≤ |F|.
     let tol = 1e-9 * impulse.abs().max(1.0);
-    assert!((py - impulse).abs() < tol, "p_y = {py}, impulse = {impulse}");
+    assert!(
+        (py - impulse).abs() < tol,
+        "p_y = {py}, impulse = {impulse}"
+    );
     assert!(px.abs() < tol, "p_x = {px}");
-    assert!((impulse + 5.0 / (2.0 * std::f64::consts::PI)).abs() < 0.05, "impulse {impulse}");
+    assert!(
+        (impulse + 5.0 / (2.0 * std::f64::consts::PI)).abs() < 0.05,
+        "impulse {impulse}"
+    );
 }
