@@ -135,6 +135,6 @@ pub use report::{
 };
 pub use settings::{JacobianMethod, Settings};
 pub use stats::{
-    regression_statistics, student_t_quantile, RegressionStatistics, Statistics,
+    regression_statistics, student_t_cdf, student_t_quantile, RegressionStatistics, Statistics,
     StatisticsUnavailable,
 };

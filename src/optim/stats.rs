@@ -297,6 +297,16 @@ fn t_upper_tail(t: f64, nu: f64) -> f64 {
     0.5 * inc_beta(0.5 * nu, 0.5, x, y)
 }
 
+/// P(T ≤ t) of Student's t with `nu` > 0 degrees of freedom.
+pub fn student_t_cdf(t: f64, nu: f64) -> f64 {
+    let tail = t_upper_tail(t.abs(), nu);
+    if t >= 0.0 {
+        1.0 - tail
+    } else {
+        tail
+    }
+}
+
 /// Density of Student's t with `nu` degrees of freedom.
 fn t_pdf(t: f64, nu: f64) -> f64 {
     let ln = ln_gamma(0.5 * (nu + 1.0))
