@@ -2,13 +2,17 @@
 //!
 //! | name | values | meaning |
 //! |---|---|---|
-//! | `ps_ratio_residuals` | one per analysed receiver | ((t_S−b_S)/(t_P−b_P) − target_ratio)/target_ratio, the terms of Eq. 78 with S onsets |
-//! | `ps_ratios` | one per analysed receiver | (t_S−b_S)/(t_P−b_P), for decks with `calibration_data_file` |
-//! | `pr_ratio_residuals`, `pr_ratios` | one per surface receiver | the same with the Rayleigh pulse in place of S (what a "largest surface pulse" pick measures) |
-//! | `c_p`, `c_s`, `c_r` | 1 each | fitted velocities (km/s) |
-//! | `ps_ratio`, `pr_ratio` | 1 each | c_P/c_S, c_P/c_R from the fits |
+//! | `ps_ratio_residuals` | one per receiver of the P/S group | ((t_S−b_S)/(t_P−b_P) − target_ratio)/target_ratio, the terms of Eq. 78 with S picks |
+//! | `ps_ratios` | one per receiver of the P/S group | (t_S−b_S)/(t_P−b_P), for decks with `calibration_data_file` |
+//! | `pr_ratio_residuals`, `pr_ratios` | one per surface receiver | the same with the Rayleigh pulse in place of S and the surface P fit (what a "largest surface pulse" pick measures) |
+//! | `c_p`, `c_s`, `c_r` | 1 each | fitted velocities (km/s): P and S over the P/S group, R over the surface |
+//! | `ps_ratio`, `pr_ratio` | 1 each | c_P/c_S (P/S group), c_P/c_R (surface) from the fits |
 //! | `poisson_ps`, `poisson_pr` | 1 each | Poisson's ratio from those (Eq. 75) |
 //! | `c_p_residual`, `c_s_residual` | 1 each | (c − target)/target against copper's absolute speeds (an extension) |
+//!
+//! The P/S group is the analysis's `ps_receivers` (module docs of [`super`]): buried
+//! receivers when the layout has at least two, else the surface line. Its size is fixed by
+//! the receiver layout, so [`receiver_counts`] knows the number of values before the run.
 //!
 //! A response that needs a pick or fit that failed makes the evaluation fail ("no pick"),
 //! which the Dakota driver reports as `FAIL`.
@@ -83,26 +87,19 @@ impl Default for Targets {
     }
 }
 
-/// How many analysed receivers and surface receivers a setup has (known before the run).
+/// How many receivers the P/S group and the surface line have (known before the run):
+/// the number of values of the `ps_*` and `pr_*` per-receiver responses.
 pub fn receiver_counts(setup: &Setup, settings: &AnalysisSettings) -> (usize, usize) {
-    let Some(src) = setup.source else {
-        return (0, 0);
-    };
-    let (sx, sy) = setup.lattice.position(src.node);
-    let mut all = 0;
-    let mut surface = 0;
-    for rec in &setup.receivers {
-        let (rx, ry) = rec.position;
-        let r = ((rx - sx).powi(2) + (ry - sy).powi(2)).sqrt();
-        if r < settings.min_distance.max(1e-9) {
-            continue;
-        }
-        all += 1;
-        if setup.lattice.surface_row.is_some() && (ry - sy).abs() < 1e-9 && rec.offset.is_some() {
-            surface += 1;
-        }
+    match super::plan(setup, &setup.receivers, settings) {
+        None => (0, 0),
+        Some((planned, _)) => (
+            planned.iter().filter(|p| p.in_ps).count(),
+            planned
+                .iter()
+                .filter(|p| p.kind == super::ReceiverKind::Surface)
+                .count(),
+        ),
     }
-    (all, surface)
 }
 
 /// The number of values a list of names gives.
@@ -129,11 +126,15 @@ pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec
     for n in names {
         match n {
             ResponseName::PsRatioResiduals | ResponseName::PsRatios => {
-                for (rec, r) in a.receivers.iter().zip(&a.ratios_ps) {
+                for r in &a.ratios_ps {
                     let v = r.ratio.ok_or_else(|| {
+                        let rec = a.receivers.iter().find(|x| x.id == r.id);
                         format!(
                             "no P/S ratio at receiver {} ({:.3} mm): P {:?}, S {:?}",
-                            rec.id, rec.distance_mm, rec.p.status, rec.s.status
+                            r.id,
+                            r.distance_mm,
+                            rec.map(|x| x.p.status),
+                            rec.map(|x| x.s.status)
                         )
                     })?;
                     out.push(if *n == ResponseName::PsRatios {
@@ -144,12 +145,15 @@ pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec
                 }
             }
             ResponseName::PrRatioResiduals | ResponseName::PrRatios => {
-                let surf: Vec<_> = a.receivers.iter().filter(|r| r.r.is_some()).collect();
-                for (rec, r) in surf.iter().zip(&a.ratios_pr) {
+                for r in &a.ratios_pr {
                     let v = r.ratio.ok_or_else(|| {
+                        let rec = a.receivers.iter().find(|x| x.id == r.id);
                         format!(
-                            "no P/R ratio at receiver {} ({:.3} mm)",
-                            rec.id, rec.distance_mm
+                            "no P/R ratio at receiver {} ({:.3} mm): P {:?}, R {:?}",
+                            r.id,
+                            r.distance_mm,
+                            rec.map(|x| x.p.status),
+                            rec.and_then(|x| x.r).map(|p| p.status)
                         )
                     })?;
                     out.push(if *n == ResponseName::PrRatios {
@@ -163,7 +167,7 @@ pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec
             ResponseName::CS => out.push(fit(&a.s, "S")?),
             ResponseName::CR => out.push(fit(&a.r, "R")?),
             ResponseName::PsRatio => out.push(fit(&a.p, "P")? / fit(&a.s, "S")?),
-            ResponseName::PrRatio => out.push(fit(&a.p, "P")? / fit(&a.r, "R")?),
+            ResponseName::PrRatio => out.push(fit(&a.p_surface, "surface P")? / fit(&a.r, "R")?),
             ResponseName::PoissonPs => {
                 out.push(a.poisson_ps.ok_or("no Poisson's ratio from P and S")?)
             }

@@ -4,9 +4,12 @@
 //! 2 bad input (usage, configuration, a parameters file); 3 a physical failure of the model
 //! (instability, non-finite state).
 
+mod analyze;
 mod bench;
 mod bloch;
+mod dispersion;
 mod run;
+mod theory;
 
 use std::io::IsTerminal;
 use std::path::PathBuf;
@@ -39,6 +42,14 @@ enum Command {
     Config(ConfigArgs),
     /// Benchmark the time-stepping kernel on the paper-size model.
     Bench(bench::BenchArgs),
+    /// Re-run the analysis of an earlier run (OUT_DIR/config.toml + traces.csv): picks,
+    /// velocities, ratios, analysis.json and spectra.csv.
+    Analyze(analyze::AnalyzeArgs),
+    /// Closed-form theory curves as CSV: mcst, ratio-vs-xi, poisson-vs-ratio, rayleigh.
+    Theory(theory::TheoryArgs),
+    /// The Sec. 5 dispersion study: one run per Ricker frequency, P and S phase velocities,
+    /// ω(k), the Eq. 32 fit, Bloch and MCST curves.
+    Dispersion(dispersion::DispersionArgs),
 }
 
 #[derive(Args, Debug)]
@@ -157,6 +168,9 @@ pub fn main() -> i32 {
         Command::Bloch(a) => bloch::run(a),
         Command::Config(a) => config_cmd(a),
         Command::Bench(a) => bench::run(a),
+        Command::Analyze(a) => analyze::run(a),
+        Command::Theory(a) => theory::run(a),
+        Command::Dispersion(a) => dispersion::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -8,7 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use super::{progress_allowed, ConfigSource, InputError, ThreadArgs};
-use crate::analysis::{analyze, Analysis, AnalysisSettings};
+use crate::analysis::{analyze, AnalysisSettings};
 use crate::config::Setup;
 use crate::io::{self, write_atomic};
 use crate::sim::run::{execute, RunOutput};
@@ -53,7 +53,7 @@ pub fn run(a: RunArgs) -> Result<()> {
     write_outputs(&a.out, &setup, &out)?;
     if let Some(settings) = analysis_settings {
         let an = analyze(&setup, &out.traces, &settings)?;
-        write_analysis(&a.out, &an)?;
+        super::analyze::write_analysis_files(&a.out, &out.traces, &an, &settings, None)?;
     }
     if !a.quiet {
         eprintln!(
@@ -154,12 +154,4 @@ fn run_json(setup: &Setup, out: &RunOutput) -> String {
         "warnings": setup.warnings,
     });
     serde_json::to_string_pretty(&v).unwrap_or_default() + "\n"
-}
-
-/// `picks.csv` (one row per receiver and wave) and `analysis.json` (fits, ratios, Poisson).
-pub fn write_analysis(dir: &Path, an: &Analysis) -> Result<()> {
-    write_atomic(&dir.join("picks.csv"), io::picks_csv(an).as_bytes())?;
-    let body = serde_json::to_string_pretty(an)? + "\n";
-    write_atomic(&dir.join("analysis.json"), body.as_bytes())?;
-    Ok(())
 }

@@ -3,6 +3,8 @@
 //! Every file is written to a temporary file in the destination directory and renamed into
 //! place, so a reader (a user, a script, Dakota) never sees a partial file.
 
+pub mod read;
+pub mod tables;
 pub mod vtk;
 
 use std::fmt::Write as _;
@@ -63,28 +65,32 @@ pub fn peak_rss_bytes() -> Option<u64> {
 }
 
 /// Picks as CSV: one row per receiver and wave; `time_us` is empty unless `status` is `picked`.
+/// `kind` is `surface` or `buried`; `used_in_fit` says whether the pick feeds the velocity fit
+/// of its wave (P and S: the P/S group; R: every surface receiver).
 pub fn picks_csv(an: &Analysis) -> String {
-    let mut s =
-        String::from("receiver,distance_mm,offset_mm,wave,status,time_us,quality,amplitude\n");
-    let status = |p: &Pick| {
-        serde_json::to_value(p.status)
-            .ok()
+    let mut s = String::from(
+        "receiver,kind,distance_mm,offset_mm,wave,status,time_us,quality,amplitude,used_in_fit\n",
+    );
+    let name = |v: serde_json::Result<serde_json::Value>| {
+        v.ok()
             .and_then(|v| v.as_str().map(String::from))
             .unwrap_or_default()
     };
     for r in &an.receivers {
-        let mut waves = vec![("P", r.p), ("S", r.s)];
+        let mut waves = vec![("P", r.p, r.in_ps_fit), ("S", r.s, r.in_ps_fit)];
         if let Some(rp) = r.r {
-            waves.push(("R", rp));
+            waves.push(("R", rp, true));
         }
-        for (name, p) in waves {
+        for (wave, p, used) in waves {
+            let p: Pick = p;
             let _ = writeln!(
                 s,
-                "{},{},{},{name},{},{},{},{}",
+                "{},{},{},{},{wave},{},{},{},{},{used}",
                 r.id,
+                name(serde_json::to_value(r.kind)),
                 r.distance_mm,
                 r.offset_mm.map(|o| o.to_string()).unwrap_or_default(),
-                status(&p),
+                name(serde_json::to_value(p.status)),
                 p.time_us.map(|t| t.to_string()).unwrap_or_default(),
                 p.quality,
                 p.amplitude

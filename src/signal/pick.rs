@@ -8,17 +8,24 @@
 //! is an error, and `time_us` is `None` for both (never NaN or a silent zero).
 //!
 //! Methods:
-//! - **Threshold first break** ([`ThresholdParams`]). The reference is the peak
-//!   |u| inside the window, refined by a parabola through the largest sample and
-//!   its neighbours (so it varies smoothly with the signal, not in steps of the
-//!   sampled maximum). Threshold θ = max(fraction·peak, noise_floor). The pick is
-//!   the first sample with |u| ≥ θ, interpolated linearly with the sample before:
-//!   t = t_{i−1} + dt·(θ − |u_{i−1}|)/(|u_i| − |u_{i−1}|). The pick is therefore
-//!   a continuous, piecewise-smooth function of the signal: its error against the
-//!   continuous crossing is at most κdt²/8 and the error's slope against an onset
-//!   shift at most κdt/2, with κ = |u''/u'| near the crossing (linear
-//!   interpolation error). A window already above θ at its first sample is
-//!   `OutOfWindow`.
+//! - **Threshold first break** ([`ThresholdParams`]). The samples are joined by the
+//!   C¹ piecewise-cubic Hermite interpolant I(t) with Catmull-Rom tangents
+//!   m_k = (u_{k+1} − u_{k−1})/2 (one-sided at the trace ends). The reference is the
+//!   largest |I| on the two pieces next to the largest |u| sample of the window (so
+//!   it varies continuously with the signal, also when the largest sample moves to a
+//!   neighbour). Threshold θ = max(fraction·reference, noise_floor). With i the first
+//!   sample with |u_i| ≥ θ, the pick is the first root of I(t) = sign(u_i)·θ in
+//!   [t_{i−1}, t_i], found by bisection of the monotone parts of that cubic piece.
+//!   Because I is C¹ and agrees with the samples at the sample times, the pick and
+//!   its derivative with respect to the model inputs are continuous also when the
+//!   crossing moves from one sample interval to the next (a linear interpolation
+//!   would leave a kink there, of relative size ~κdt/2 with κ = |u''/u'|, which
+//!   finite-difference gradients see). Interpolation error: the central-difference
+//!   tangents are off by δ_k = dt³u'''/6 (their difference by dt⁴u''''/6), which with
+//!   the Hermite basis (|h₁₀ + h₁₁| ≤ √3/18, |h₁₁| ≤ 4/27) and the exact-tangent
+//!   error dt⁴|u''''|/384 puts I off u by at most
+//!   (√3/108)·dt³|u'''| + 0.0273·dt⁴|u''''| to leading order; the crossing time is off
+//!   by that over |u'|. A window already above θ at its first sample is `OutOfWindow`.
 //! - **AIC first break** ([`AicParams`]), Maeda (1985): on the N window samples,
 //!   AIC(k) = k ln var(x₁…x_k) + (N − k − 1) ln var(x_{k+1}…x_N); the onset is the
 //!   boundary between samples k and k+1 at the minimum, refined by a parabola
@@ -64,6 +71,9 @@ pub enum PickStatus {
     /// The window holds no usable samples of the trace, or the arrival starts
     /// before the window (onsets) / peaks on its edge (R peak).
     OutOfWindow,
+    /// The trace ends before the arrival can have passed (set by the caller that
+    /// knows the expected arrival, e.g. [`crate::analysis`]).
+    TraceTooShort,
 }
 
 /// A picked arrival.
@@ -374,6 +384,132 @@ fn rms(x: &[f64]) -> f64 {
     }
 }
 
+/// Catmull-Rom tangent at sample `k` (per sample): (x_{k+1} − x_{k−1})/2, one-sided at the
+/// ends of the trace. Requires `x.len() ≥ 2` and `k < x.len()`.
+fn tangent(x: &[f64], k: usize) -> f64 {
+    let n = x.len();
+    if k == 0 {
+        x[1] - x[0]
+    } else if k + 1 >= n {
+        x[n - 1] - x[n - 2]
+    } else {
+        0.5 * (x[k + 1] - x[k - 1])
+    }
+}
+
+/// The cubic Hermite piece on samples [k, k + 1] with Catmull-Rom tangents, as
+/// I(s) = ((c₀ s + c₁) s + c₂) s + c₃ for s ∈ [0, 1] (s in samples from k). Requires k + 1 < len.
+fn hermite_piece(x: &[f64], k: usize) -> [f64; 4] {
+    let (x0, x1) = (x[k], x[k + 1]);
+    let (m0, m1) = (tangent(x, k), tangent(x, k + 1));
+    [
+        2.0 * (x0 - x1) + m0 + m1,
+        3.0 * (x1 - x0) - 2.0 * m0 - m1,
+        m0,
+        x0,
+    ]
+}
+
+fn cubic_at(c: &[f64; 4], s: f64) -> f64 {
+    ((c[0] * s + c[1]) * s + c[2]) * s + c[3]
+}
+
+/// The stationary points of a cubic piece inside (0, 1), ascending (roots of
+/// 3c₀s² + 2c₁s + c₂); the count is the second value.
+fn stationary_points(c: &[f64; 4]) -> ([f64; 2], usize) {
+    let (a, b, cc) = (3.0 * c[0], 2.0 * c[1], c[2]);
+    let mut out = [0.0; 2];
+    let mut n = 0;
+    let mut push = |s: f64, out: &mut [f64; 2]| {
+        if s.is_finite() && s > 0.0 && s < 1.0 && n < 2 {
+            out[n] = s;
+            n += 1;
+        }
+    };
+    let scale = a.abs().max(b.abs()).max(cc.abs());
+    if scale == 0.0 {
+        return (out, 0);
+    }
+    if a.abs() <= 1e-14 * scale {
+        if b != 0.0 {
+            push(-cc / b, &mut out);
+        }
+    } else {
+        let disc = b * b - 4.0 * a * cc;
+        if disc >= 0.0 {
+            // Stable form: q = −(b + sign(b)√disc)/2, roots q/a and cc/q.
+            let q = -0.5 * (b + b.signum() * disc.sqrt());
+            let (r1, r2) = if q != 0.0 {
+                (q / a, cc / q)
+            } else {
+                (0.0, 0.0)
+            };
+            let (lo, hi) = if r1 <= r2 { (r1, r2) } else { (r2, r1) };
+            push(lo, &mut out);
+            if hi != lo {
+                push(hi, &mut out);
+            }
+        }
+    }
+    (out, n)
+}
+
+/// The first s ∈ [0, 1] with I(s) = y, given I(0) < y ≤ I(1) or I(0) > y ≥ I(1): the piece
+/// is split at its stationary points into monotone parts and the first part that brackets y is
+/// bisected to full precision (deterministic, continuous in the samples).
+fn first_crossing(c: &[f64; 4], y: f64) -> f64 {
+    let (st, n) = stationary_points(c);
+    let mut edges = [0.0; 4];
+    edges[1..=n].copy_from_slice(&st[..n]);
+    edges[n + 1] = 1.0;
+    let edges = &edges[..n + 2];
+    let g = |s: f64| cubic_at(c, s) - y;
+    let below = g(0.0) < 0.0;
+    for w in edges.windows(2) {
+        let (mut a, mut b) = (w[0], w[1]);
+        let gb = g(b);
+        let crossed = if below { gb >= 0.0 } else { gb <= 0.0 };
+        if !crossed {
+            continue;
+        }
+        for _ in 0..80 {
+            let m = 0.5 * (a + b);
+            if m <= a || m >= b {
+                break;
+            }
+            let gm = g(m);
+            let past = if below { gm >= 0.0 } else { gm <= 0.0 };
+            if past {
+                b = m;
+            } else {
+                a = m;
+            }
+        }
+        return b;
+    }
+    1.0
+}
+
+/// Largest |I(t)| of the cubic interpolant on the pieces next to sample `i` (the largest |x|
+/// sample of a window), with the sample value itself as the floor. Continuous in the samples,
+/// also when the largest sample moves to a neighbour (both share a piece).
+fn refined_abs_peak(x: &[f64], i: usize) -> f64 {
+    let mut best = x[i].abs();
+    if x.len() < 2 {
+        return best;
+    }
+    let first = i.saturating_sub(1);
+    let last = (i + 1).min(x.len() - 1);
+    for k in first..last {
+        let c = hermite_piece(x, k);
+        let (st, n) = stationary_points(&c);
+        for s in &st[..n] {
+            best = best.max(cubic_at(&c, *s).abs());
+        }
+    }
+    best
+}
+
 /// Threshold crossing in `window` (params validated by the caller).
 fn threshold_pick(trace: Trace<'_>, window: TimeWindow, fraction: f64, noise_floor: f64) -> Pick {
     let x = trace.samples();
@@ -386,25 +522,26 @@ fn threshold_pick(trace: Trace<'_>, window: TimeWindow, fraction: f64, noise_flo
     let Some(peak) = peak_in(x, lo, hi, Polarity::Absolute) else {
         return Pick::none(PickStatus::OutOfWindow, 0.0);
     };
-    if !(peak.value > noise_floor && peak.value > 0.0) {
-        return Pick::none(PickStatus::NoArrival, peak.value.max(0.0));
+    let reference = refined_abs_peak(x, peak.index);
+    if !(reference > noise_floor && reference > 0.0) {
+        return Pick::none(PickStatus::NoArrival, reference.max(0.0));
     }
-    let thr = (fraction * peak.value).max(noise_floor);
+    let thr = (fraction * reference).max(noise_floor);
     if x[lo].abs() >= thr {
-        return Pick::none(PickStatus::OutOfWindow, peak.value);
+        return Pick::none(PickStatus::OutOfWindow, reference);
     }
     for i in lo + 1..=hi {
         let b = x[i].abs();
         if b >= thr {
-            let a = x[i - 1].abs();
-            // a < thr ≤ b, so b > a and the fraction lies in (0, 1].
-            let frac = (thr - a) / (b - a);
-            let t = trace.time_us((i - 1) as f64 + frac);
-            let q = 1.0 - rms(&x[lo..lo + (i - lo) / 2]) / peak.value;
-            return Pick::picked(t, q, peak.value);
+            // |x_{i−1}| < θ ≤ |x_i|: the interpolant crosses sign(x_i)·θ inside the piece.
+            let y = if x[i] < 0.0 { -thr } else { thr };
+            let s = first_crossing(&hermite_piece(x, i - 1), y);
+            let t = trace.time_us((i - 1) as f64 + s);
+            let q = 1.0 - rms(&x[lo..lo + (i - lo) / 2]) / reference;
+            return Pick::picked(t, q, reference);
         }
     }
-    Pick::none(PickStatus::NoArrival, peak.value)
+    Pick::none(PickStatus::NoArrival, reference)
 }
 
 /// Maeda AIC onset in `window` (params validated by the caller).
@@ -659,6 +796,51 @@ mod tests {
                 "f {fraction}: 2nd diff {max_d2:e}"
             );
             assert!(max_d1 < 0.2 * delta && max_d2 < 0.03 * DT);
+        }
+    }
+
+    #[test]
+    fn cubic_crossing_error_and_smoothness_bounds() {
+        // Hann onsets sin²(πτ/W) = (1 − cos ωτ)/2, ω = 2π/W, shifted by δ = 3dt/50 across 3
+        // samples. With u' = (ω/2) sin ωτ, u''' = −(ω³/2) sin ωτ and u'''' = −(ω⁴/2) cos ωτ,
+        // the interpolation bound of the module docs gives a crossing-time error
+        // |e| ≤ (√3/108)dt³ω² + 0.0273·dt⁴ω³|cot ωτ| (τ within a sample of the crossing),
+        // 10% added for the next Taylor terms. The exact crossing is linear in the shift,
+        // so the first and second differences of the picks deviate from δ and 0 by
+        // |Δe| ≤ 2 max|e| and |Δ²e| ≤ 4 max|e|: here ~1e-6 µs, against the
+        // κ·dt·δ ≈ 1.6e-4 µs (κ = |u''/u'|) a linear interpolation gives.
+        let width = 0.5;
+        let w = 2.0 * std::f64::consts::PI / width;
+        let delta = 3.0 * DT / 50.0;
+        for &fraction in &[0.05f64, 0.2, 0.5] {
+            let tau_c = 2.0 / w * fraction.sqrt().asin();
+            let cot = |t: f64| 1.0 / (w * t).tan();
+            let e_max = (3f64.sqrt() / 108.0 * DT.powi(3) * w * w
+                + 0.0273 * DT.powi(4) * w.powi(3) * cot(tau_c - DT).abs())
+                * 1.1;
+            let mut picks = Vec::new();
+            for j in 0..51 {
+                let t_on = 1.0 + j as f64 * delta;
+                let x = sample(400, DT, 0.0, |t| 1e-3 * hann(t, t_on, width));
+                let p = first_break(&x, (0.5, 3.0), fraction);
+                let t = p.time_us.unwrap();
+                let err = t - (t_on + tau_c);
+                assert!(
+                    err.abs() <= e_max,
+                    "f {fraction} j {j}: err {err:e} > {e_max:e}"
+                );
+                picks.push(t);
+            }
+            for v in picks.windows(3) {
+                assert!((v[1] - v[0] - delta).abs() <= 2.0 * e_max);
+                assert!((v[2] - 2.0 * v[1] + v[0]).abs() <= 4.0 * e_max);
+            }
+            // Below the inflection (fraction < ½) the linear kink κ·dt·δ is positive; the
+            // cubic bound is at least 4× smaller (measured |Δ²| ≈ 5e-7 µs, 1/100–1/300 of it).
+            if fraction < 0.5 {
+                let linear_kink = w / (w * tau_c).tan() * DT * delta;
+                assert!(4.0 * e_max < 0.25 * linear_kink, "f {fraction}");
+            }
         }
     }
 
