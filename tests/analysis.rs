@@ -99,8 +99,9 @@ fn velocity_picks_match_long_wave_speeds_and_the_rayleigh_speed() {
     let (p, s, r) = (velocity(&an.p), velocity(&an.s), velocity(&an.r));
     // Acceptance: P within 1%, S (buried line) within 2% of the long-wave speeds, R within 2%
     // of the continuum Rayleigh speed of those speeds. Measured: P −0.35%, S +0.17%,
-    // R −0.7% (the lattice's free surface slows R by ≈ 0.05·kd: physics.md quotes 10% at
-    // kd ≈ 0.13·… for Table 2; R is the pick that limits the lattice spacing here).
+    // R −0.73%. The lattice's own free surface slows R (physics.md: c_R ≈ 0.90 c_S, 1% below
+    // the continuum, at kd_R ≈ 0.13 for Table 2); measured −2.0% at kd_R = 0.32 (d = 0.1 mm)
+    // and −0.7% at kd_R = 0.16 (d = 0.05 mm, here), so R is what sets the spacing.
     eprintln!(
         "c_P {p:.5} vs {cp:.5} ({:+.3}%), c_S {s:.5} vs {cs:.5} ({:+.3}%), c_R {r:.5} vs {cr:.5} ({:+.3}%)",
         100.0 * (p / cp - 1.0),
@@ -139,6 +140,17 @@ fn velocity_picks_match_long_wave_speeds_and_the_rayleigh_speed() {
         (s_surface / cr - 1.0).abs() < 0.02 && s_surface / cs < 0.95,
         "surface S onsets: {s_surface}"
     );
+    // The `peak` S method (largest transverse pulse) on the same traces: also within 2%
+    // (measured +0.45%, with 10× smaller per-receiver residuals than the onsets).
+    let peak = AnalysisSettings {
+        s_pick: mlsm::analysis::SPickSettings {
+            method: mlsm::analysis::SPickMethod::Peak,
+            ..settings.s_pick
+        },
+        ..settings.clone()
+    };
+    let s_peak = velocity(&analyze(&setup, &traces, &peak).unwrap().s);
+    assert!((s_peak / cs - 1.0).abs() < 0.02, "peak S {s_peak}");
     // Poisson's ratio from the buried P and S (Eq. 75): ν = 1 − 2/(c_P/c_S)² = 0.25 for ξ = 0.2.
     let nu = an.poisson_ps.unwrap();
     assert!((nu - 0.25).abs() < 0.03, "nu {nu}");
@@ -229,6 +241,10 @@ fn dispersion_phase_velocities_match_bloch_and_eq32_gives_negative_l_squared() {
         f.l_sq_mm2 + 3.0 * f.se_l_sq_mm2.unwrap() < 0.0,
         "negative beyond 3 se"
     );
+    // The exact branch gives −0.047 d² over kd_S = 0.12–0.95 (the lattice is self-similar at
+    // fixed ξ and I/I⁰, so this holds at any d); the range here (0.3–1.2) and the
+    // measurement errors (≤ 0.4% in c, amplified in a curvature) move it: allow ±0.01 d²
+    // (measured −0.051 d²).
     assert!(
         (f.l_sq_mm2 / d2 + 0.047).abs() < 0.01,
         "l²/d² = {}",

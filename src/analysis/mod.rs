@@ -35,6 +35,12 @@
 //!   threshold fires on it; on the `quick` lattice the S residuals were ±0.3 µs).
 //! - **R**: the largest pulse of the vertical component u_y (`r_pick`), surface receivers only.
 //!
+//! At the surface the radial component is the horizontal one, which also carries the
+//! Rayleigh pulse; closer than about 2.5 S wavelengths (5 mm at 1 MHz) its onset falls inside
+//! the P window and the surface P picks (hence `p_surface` and the P/R ratios) are biased.
+//! Set `min_distance` accordingly; buried P picks are not affected (residuals from the fitted
+//! line ≤ 0.002 µs from 1.4 S wavelengths on, on the `quick` lattice).
+//!
 //! # Windows
 //! Fixed relative to the source, so that they move smoothly with the inputs: with t_c the
 //! wavelet's centre (Ricker t0 + T/2, cosine t0 + T/4), f its frequency, w = `lead_periods`/f,
