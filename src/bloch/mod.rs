@@ -257,7 +257,12 @@ impl LatticeParams {
         let (uu, ut, tt) = self.blocks(kx, ky);
         let g = nalgebra::Vector2::new(ut[0], ut[1]);
         // H_uθ H_θθ⁻¹ H_θu = (i g)(−i gᵀ)/tt = g gᵀ / tt.
-        let relaxed = uu - g * g.transpose() / tt;
+        // With Ks = 0 the rotation decouples (g = 0, H_θθ = 0): both limits are H_uu.
+        let relaxed = if tt > 0.0 {
+            uu - g * g.transpose() / tt
+        } else {
+            uu
+        };
         let speeds = |mat: Matrix2<f64>| {
             let e = SymmetricEigen::new(mat / (eps * eps * self.mass));
             let (lo, hi) = if e.eigenvalues[0] <= e.eigenvalues[1] {
@@ -378,6 +383,24 @@ mod tests {
                 lw.c_s_frozen
             );
         }
+    }
+
+    #[test]
+    fn central_springs_only_have_finite_long_wave_speeds() {
+        // Ks = 0: c_P² = 9Kn d²/(8m), c_S² = 3Kn d²/(8m) in both limits.
+        let p = LatticeParams {
+            ks: 0.0,
+            ..table2()
+        };
+        let lw = p.long_wave(0.3);
+        let cp = (9.0 * p.kn * p.d * p.d / (8.0 * p.mass)).sqrt();
+        let cs = (3.0 * p.kn * p.d * p.d / (8.0 * p.mass)).sqrt();
+        assert!(
+            rel(lw.c_p, cp) < 1e-8
+                && rel(lw.c_s_relaxed, cs) < 1e-8
+                && rel(lw.c_s_frozen, cs) < 1e-8,
+            "{lw:?}"
+        );
     }
 
     #[test]
