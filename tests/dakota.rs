@@ -190,7 +190,7 @@ fn driver_values_and_gradients_match_standalone_runs_bit_for_bit() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let an: serde_json::Value =
             serde_json::from_slice(&std::fs::read(out.join("analysis.json")).unwrap()).unwrap();
-        an["ratios_pr"]
+        an["ratios_ps"]
             .as_array()
             .unwrap()
             .iter()
