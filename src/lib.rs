@@ -15,6 +15,7 @@
 //! - [`config`]: raw TOML → validated [`config::Setup`]; presets; `--set` overrides.
 //! - [`optim`]: bounded Levenberg–Marquardt (pure numerics).
 //! - [`dakota`]: Dakota parameters/results file protocol and the deck subset (text in, text out).
+//! - [`calibrate`]: `mlsm calibrate`, the built-in NL2SOL fallback running a deck's driver as Dakota does.
 //! - [`signal`]: spectra, arrival picking, regressions.
 //! - [`theory`]: modified couple stress theory, lattice long-wave relations, Rayleigh speed.
 //! - [`io`]: atomic writes, CSV, JSON, VTK.
@@ -25,6 +26,7 @@
 
 pub mod analysis;
 pub mod bloch;
+pub mod calibrate;
 pub mod cli;
 pub mod config;
 pub mod dakota;

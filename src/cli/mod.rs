@@ -6,6 +6,7 @@
 
 mod bench;
 mod bloch;
+mod calibrate;
 mod dakota;
 mod run;
 
@@ -42,6 +43,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Dakota analysis driver: `mlsm dakota --config BASE.toml PARAMS RESULTS`.
     Dakota(dakota::DakotaArgs),
+    /// Run a Dakota NL2SOL calibration deck with the real Dakota or the built-in solver.
+    Calibrate(calibrate::CalibrateArgs),
 }
 
 #[derive(Args, Debug)]
@@ -161,6 +164,7 @@ pub fn main() -> i32 {
         Command::Config(a) => config_cmd(a),
         Command::Bench(a) => bench::run(a),
         Command::Dakota(a) => dakota::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
     };
     match result {
         Ok(()) => 0,

@@ -1,0 +1,668 @@
+//! The I/O side of `mlsm calibrate`: running the analysis driver as Dakota 6.24's fork
+//! interface does (dakota.md §1), or evaluating `mlsm dakota` in-process.
+//!
+//! Fork rules followed (experiment ids from dakota.md):
+//! * the driver string is split by [`split_driver`] (no shell, p20); a program starting with
+//!   `./` or `../` is made absolute relative to the launch directory (Dakota's
+//!   `resolve_driver_path`); the parameters and results file names are appended (p01);
+//! * environment: `DAKOTA_PARAMETERS_FILE` and `DAKOTA_RESULTS_FILE` (the names without the
+//!   per-driver suffix, p04b); `PATH` is `[<workdir>:].:<launch dir>:` before the inherited
+//!   `PATH` (plus the directory of the running `mlsm`, so that a deck's `mlsm` resolves as when
+//!   `mlsm calibrate` runs the real Dakota);
+//! * names: as given, or `/tmp/dakota_params_XXXXXXXX` and `/tmp/dakota_results_XXXXXXXX` when
+//!   the deck names none (p15); `file_tag` appends `.N` (p12), and concurrent evaluations with
+//!   named files enable it automatically (p16); with several drivers each gets its own `.k`
+//!   suffix and their values are added (p04b);
+//! * a stale results file is deleted before the run unless `allow_existing_results` (s16b,
+//!   s16c); a missing results file aborts (s16); the exit status is ignored (f10); a driver that
+//!   cannot be started or is killed by a signal aborts (f14, f28, f29);
+//! * files are deleted after each evaluation unless `file_save`; `file_save` without `file_tag`
+//!   renames them to `name.N` afterwards (p13, p13b); temporary names with `file_save` stay in
+//!   the temporary directory (p15b);
+//! * `work_directory named 'wd' directory_tag` runs each evaluation in `wd.N` with the relative
+//!   file names (p14); without `named` the directory is `/tmp/dakota_work_XXXXXXXX[.N]`;
+//!   `link_files` become symlinks, `copy_files` copies, `replace` recreates an existing
+//!   directory; the directory is removed afterwards unless `directory_save` (p14b, p14c);
+//! * `asynchronous evaluation_concurrency K` runs up to K drivers at once (p16); without a
+//!   number all points of a batch run at once. Each run writes only its own slot, so the
+//!   outcome does not depend on which process finishes first.
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use rayon::prelude::*;
+
+use crate::dakota::deck::{CalibrationDeck, Concurrency, WorkDirectory};
+use crate::dakota::params::{parse_parameters, write_parameters, ParamsFormat};
+use crate::dakota::results::{write_fail, write_results, ResultsFormat};
+use crate::driver::{Driver, Outcome};
+
+use super::command::split_driver;
+use super::error::CalibrateError;
+use super::problem::{interpret_results, DriverOutcome, Evaluator, Request};
+use super::setup::keyword_line;
+
+/// The deck's `parameters_format` as the params writer's format.
+pub fn params_format_of(deck: &CalibrationDeck) -> ParamsFormat {
+    use crate::dakota::deck::ParametersFormat as P;
+    match deck.interface.parameters_format {
+        P::Standard => ParamsFormat::Standard,
+        P::Aprepro => ParamsFormat::Aprepro,
+        P::Json => ParamsFormat::Json,
+    }
+}
+
+/// The deck's `results_format` as the results reader's format.
+pub fn results_format_of(deck: &CalibrationDeck) -> ResultsFormat {
+    use crate::dakota::deck::ResultsFormat as R;
+    match deck.interface.results_format {
+        R::Standard { labeled: false } => ResultsFormat::Standard,
+        R::Standard { labeled: true } => ResultsFormat::StandardLabeled,
+        R::Json => ResultsFormat::Json,
+    }
+}
+
+/// Everything the fork evaluator needs, taken from the deck.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForkSettings {
+    /// Dakota's working directory: the deck's directory.
+    pub launch_dir: PathBuf,
+    /// Each analysis driver split into words.
+    pub drivers: Vec<Vec<String>>,
+    /// Deck line of `analysis_drivers`.
+    pub driver_line: usize,
+    /// `parameters_file`, if named.
+    pub parameters_file: Option<String>,
+    /// `results_file`, if named.
+    pub results_file: Option<String>,
+    /// `file_tag` (or enabled automatically for concurrent runs with named files).
+    pub file_tag: bool,
+    /// `file_save`.
+    pub file_save: bool,
+    /// Parameters file format.
+    pub parameters_format: ParamsFormat,
+    /// Results file format.
+    pub results_format: ResultsFormat,
+    /// `work_directory`.
+    pub work_directory: Option<WorkDirectory>,
+    /// `allow_existing_results`.
+    pub allow_existing_results: bool,
+    /// Drivers run at once (≥ 1; `usize::MAX` for "all of a batch").
+    pub concurrency: usize,
+    /// Directories put on `PATH` after Dakota's `.:<launch dir>`.
+    pub extra_path: Vec<PathBuf>,
+}
+
+impl ForkSettings {
+    /// Settings from the deck; `launch_dir` is the directory the deck runs in.
+    pub fn from_deck(
+        deck: &CalibrationDeck,
+        deck_text: &str,
+        launch_dir: &Path,
+        extra_path: Vec<PathBuf>,
+    ) -> Result<Self, CalibrateError> {
+        let i = &deck.interface;
+        let driver_line = keyword_line(deck_text, &["analysis_drivers", "analysis_driver"]);
+        let mut drivers = Vec::with_capacity(i.analysis_drivers.len());
+        for d in &i.analysis_drivers {
+            let words = split_driver(d).map_err(|e| CalibrateError::DriverCommand {
+                line: driver_line,
+                driver: d.clone(),
+                message: e.to_string(),
+            })?;
+            drivers.push(words);
+        }
+        let concurrency = match i.concurrency {
+            Concurrency::Synchronous => 1,
+            Concurrency::Asynchronous {
+                evaluation_concurrency,
+            } => evaluation_concurrency.unwrap_or(usize::MAX).max(1),
+            Concurrency::Batch { .. } => {
+                return Err(CalibrateError::Unsupported {
+                    line: keyword_line(deck_text, &["batch"]),
+                    keyword: "batch".into(),
+                    message: "batch evaluation is not supported by the built-in solver; use \
+                              `asynchronous evaluation_concurrency N`"
+                        .into(),
+                })
+            }
+        };
+        Ok(ForkSettings {
+            launch_dir: launch_dir.to_path_buf(),
+            drivers,
+            driver_line,
+            parameters_file: i.parameters_file.clone(),
+            results_file: i.results_file.clone(),
+            file_tag: i.effective_file_tag(),
+            file_save: i.file_save,
+            parameters_format: params_format_of(deck),
+            results_format: results_format_of(deck),
+            work_directory: i.work_directory.clone(),
+            allow_existing_results: i.allow_existing_results,
+            concurrency,
+            extra_path,
+        })
+    }
+}
+
+/// Runs the driver as a child process per evaluation (the fork interface).
+#[derive(Debug)]
+pub struct ForkEvaluator {
+    s: ForkSettings,
+    /// Base of temporary work directories (`/tmp/dakota_work_XXXXXXXX`) when the deck names
+    /// none.
+    temp_work_base: Option<PathBuf>,
+}
+
+/// An OS error message without Rust's ` (os error N)` suffix, as `strerror` prints it.
+fn strerror(e: &std::io::Error) -> String {
+    let s = e.to_string();
+    match s.find(" (os error") {
+        Some(k) => s[..k].to_string(),
+        None => s,
+    }
+}
+
+/// A fresh name `<temp dir>/<prefix>XXXXXXXX` that does not exist (the file is created to
+/// reserve the name, then removed).
+fn temp_name(prefix: &str) -> Result<PathBuf, String> {
+    let f = tempfile::Builder::new()
+        .prefix(prefix)
+        .rand_bytes(8)
+        .tempfile()
+        .map_err(|e| format!("cannot create a temporary file: {}", strerror(&e)))?;
+    let path = f.path().to_path_buf();
+    drop(f); // deletes it
+    Ok(path)
+}
+
+/// Match a file name against a pattern with `*` and `?` (the wildcards Dakota expands in
+/// `link_files` and `copy_files`).
+fn wildcard_match(pattern: &[char], name: &[char]) -> bool {
+    match (pattern.first(), name.first()) {
+        (None, None) => true,
+        (Some('*'), _) => {
+            wildcard_match(&pattern[1..], name)
+                || (!name.is_empty() && wildcard_match(pattern, &name[1..]))
+        }
+        (Some('?'), Some(_)) => wildcard_match(&pattern[1..], &name[1..]),
+        (Some(p), Some(n)) if p == n => wildcard_match(&pattern[1..], &name[1..]),
+        _ => false,
+    }
+}
+
+/// The paths an item of `link_files`/`copy_files` stands for (wildcards in the last component).
+fn expand_item(launch_dir: &Path, item: &str) -> Vec<PathBuf> {
+    let path = launch_dir.join(item);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if !name.contains(['*', '?']) {
+        return if path.exists() {
+            vec![path]
+        } else {
+            Vec::new()
+        };
+    }
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    let pat: Vec<char> = name.chars().collect();
+    let mut out: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .map(|rd| {
+            rd.filter_map(Result::ok)
+                .filter(|e| {
+                    let n: Vec<char> = e.file_name().to_string_lossy().chars().collect();
+                    wildcard_match(&pat, &n)
+                })
+                .map(|e| e.path())
+                .collect()
+        })
+        .unwrap_or_default();
+    out.sort();
+    out
+}
+
+fn copy_recursive(src: &Path, dst: &Path) -> std::io::Result<()> {
+    if src.is_dir() {
+        std::fs::create_dir_all(dst)?;
+        let mut entries: Vec<_> = std::fs::read_dir(src)?.filter_map(Result::ok).collect();
+        entries.sort_by_key(|e| e.file_name());
+        for e in entries {
+            copy_recursive(&e.path(), &dst.join(e.file_name()))?;
+        }
+        Ok(())
+    } else {
+        std::fs::copy(src, dst).map(|_| ())
+    }
+}
+
+impl ForkEvaluator {
+    /// An evaluator for these settings.
+    pub fn new(s: ForkSettings) -> Result<Self, CalibrateError> {
+        let temp_work_base = match &s.work_directory {
+            Some(w) if w.named.is_none() => {
+                Some(
+                    temp_name("dakota_work_").map_err(|m| CalibrateError::Unsupported {
+                        line: s.driver_line,
+                        keyword: "work_directory".into(),
+                        message: m,
+                    })?,
+                )
+            }
+            _ => None,
+        };
+        Ok(ForkEvaluator { s, temp_work_base })
+    }
+
+    /// The settings in use.
+    pub fn settings(&self) -> &ForkSettings {
+        &self.s
+    }
+
+    fn path_env(&self, workdir: Option<&Path>) -> OsString {
+        let mut dirs: Vec<PathBuf> = Vec::new();
+        if let Some(w) = workdir {
+            dirs.push(w.to_path_buf());
+        }
+        dirs.push(PathBuf::from("."));
+        dirs.push(self.s.launch_dir.clone());
+        dirs.extend(self.s.extra_path.iter().cloned());
+        if let Some(p) = std::env::var_os("PATH") {
+            dirs.extend(std::env::split_paths(&p));
+        }
+        std::env::join_paths(dirs).unwrap_or_default()
+    }
+
+    /// Create (or reuse) the work directory of one evaluation; returns it and whether it was
+    /// created here.
+    fn work_dir(&self, w: &WorkDirectory, eval_id: usize) -> Result<(PathBuf, bool), String> {
+        let base = match (&w.named, &self.temp_work_base) {
+            (Some(n), _) => self.s.launch_dir.join(n),
+            (None, Some(t)) => t.clone(),
+            (None, None) => return Err("no work directory name".into()),
+        };
+        let dir = if w.directory_tag {
+            let mut s = base.into_os_string();
+            s.push(format!(".{eval_id}"));
+            PathBuf::from(s)
+        } else {
+            base
+        };
+        let cannot = |what: &str, e: std::io::Error| {
+            format!(
+                "Error: could not {what} directory \"{}\"; {}",
+                dir.display(),
+                strerror(&e)
+            )
+        };
+        if dir.exists() && w.replace {
+            std::fs::remove_dir_all(&dir).map_err(|e| cannot("remove", e))?;
+        }
+        let created = !dir.exists();
+        if created {
+            std::fs::create_dir_all(&dir).map_err(|e| cannot("create", e))?;
+        } else if !dir.is_dir() {
+            return Err(format!(
+                "Error: Directory \"{}\" exists (permitted), but is not a directory.",
+                dir.display()
+            ));
+        }
+        for item in &w.link_files {
+            for src in expand_item(&self.s.launch_dir, item) {
+                let Some(name) = src.file_name() else {
+                    continue;
+                };
+                let dst = dir.join(name);
+                if dst.symlink_metadata().is_ok() {
+                    continue;
+                }
+                let abs = std::fs::canonicalize(&src).unwrap_or(src.clone());
+                std::os::unix::fs::symlink(&abs, &dst).map_err(|e| cannot("link into", e))?;
+            }
+        }
+        for item in &w.copy_files {
+            for src in expand_item(&self.s.launch_dir, item) {
+                let Some(name) = src.file_name() else {
+                    continue;
+                };
+                let dst = dir.join(name);
+                if dst.symlink_metadata().is_ok() {
+                    continue;
+                }
+                copy_recursive(&src, &dst).map_err(|e| cannot("copy into", e))?;
+            }
+        }
+        Ok((dir, created))
+    }
+
+    fn run_one(&self, req: &Request) -> DriverOutcome {
+        let id = req.eval_id;
+        let (dir, created) = match &self.s.work_directory {
+            None => (self.s.launch_dir.clone(), false),
+            Some(w) => match self.work_dir(w, id) {
+                Ok(d) => d,
+                Err(m) => return DriverOutcome::Abort(m),
+            },
+        };
+        let outcome = self.run_in(req, &dir);
+        if created
+            && !self
+                .s
+                .work_directory
+                .as_ref()
+                .is_some_and(|w| w.directory_save)
+        {
+            std::fs::remove_dir_all(&dir).ok();
+        }
+        outcome
+    }
+
+    fn run_in(&self, req: &Request, dir: &Path) -> DriverOutcome {
+        let id = req.eval_id;
+        let tag = |name: String| {
+            if self.s.file_tag {
+                format!("{name}.{id}")
+            } else {
+                name
+            }
+        };
+        let pick = |given: &Option<String>, prefix: &str| -> Result<String, String> {
+            match given {
+                Some(n) => Ok(tag(n.clone())),
+                None => temp_name(prefix).map(|p| tag(p.to_string_lossy().into_owned())),
+            }
+        };
+        let (pbase, rbase) = match (
+            pick(&self.s.parameters_file, "dakota_params_"),
+            pick(&self.s.results_file, "dakota_results_"),
+        ) {
+            (Ok(p), Ok(r)) => (p, r),
+            (Err(m), _) | (_, Err(m)) => return DriverOutcome::Abort(m),
+        };
+        let params_text = write_parameters(
+            std::slice::from_ref(&req.evaluation),
+            self.s.parameters_format,
+        );
+        let path_env = self.path_env(self.s.work_directory.as_ref().map(|_| dir));
+        let multi = self.s.drivers.len() > 1;
+        let mut sum: Option<Vec<f64>> = None;
+        for (k, words) in self.s.drivers.iter().enumerate() {
+            let suffix = |b: &str| {
+                if multi {
+                    format!("{b}.{}", k + 1)
+                } else {
+                    b.to_string()
+                }
+            };
+            let (pname, rname) = (suffix(&pbase), suffix(&rbase));
+            let (ppath, rpath) = (dir.join(&pname), dir.join(&rname));
+            if let Err(e) = std::fs::write(&ppath, &params_text) {
+                return DriverOutcome::Abort(format!(
+                    "Error: cannot write parameters file \"{pname}\" for evaluation {id}: {}",
+                    strerror(&e)
+                ));
+            }
+            if !self.s.allow_existing_results {
+                std::fs::remove_file(&rpath).ok();
+            }
+            let Some((program, args)) = words.split_first() else {
+                return DriverOutcome::Abort("empty analysis driver".into());
+            };
+            let program = if program.starts_with("./") || program.starts_with("../") {
+                self.s.launch_dir.join(program).into_os_string()
+            } else {
+                OsString::from(program)
+            };
+            let status = Command::new(&program)
+                .args(args)
+                .arg(&pname)
+                .arg(&rname)
+                .current_dir(dir)
+                .env("DAKOTA_PARAMETERS_FILE", &pbase)
+                .env("DAKOTA_RESULTS_FILE", &rbase)
+                .env("PATH", &path_env)
+                .status();
+            let finish = |out: DriverOutcome| {
+                self.cleanup(dir, &pname, &rname, id);
+                out
+            };
+            match status {
+                Err(e) => {
+                    return finish(DriverOutcome::Abort(format!(
+                        "Fork application failure, aborting. System error message: {} \
+                         (driver `{}`)",
+                        strerror(&e),
+                        program.to_string_lossy()
+                    )))
+                }
+                Ok(st) => {
+                    use std::os::unix::process::ExitStatusExt;
+                    if let Some(sig) = st.signal() {
+                        return finish(DriverOutcome::Abort(format!(
+                            "Fork application failure, aborting. The driver was killed by \
+                             signal {sig}."
+                        )));
+                    }
+                }
+            }
+            let text = match std::fs::read(&rpath) {
+                Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
+                Err(_) => {
+                    return finish(DriverOutcome::Abort(format!(
+                        "Error: cannot open results file \"{rname}\" for evaluation {id} (the \
+                         driver wrote no results file)"
+                    )))
+                }
+            };
+            match finish(interpret_results(&text, req, self.s.results_format, &rname)) {
+                DriverOutcome::Values(v) => {
+                    sum = Some(match sum {
+                        None => v,
+                        Some(s) => s.iter().zip(&v).map(|(a, b)| a + b).collect(),
+                    });
+                }
+                other => return other,
+            }
+        }
+        match sum {
+            Some(v) => DriverOutcome::Values(v),
+            None => DriverOutcome::Abort("no analysis driver".into()),
+        }
+    }
+
+    /// Delete (or, with `file_save`, keep or rename) the files of one driver run.
+    fn cleanup(&self, dir: &Path, pname: &str, rname: &str, id: usize) {
+        let temp = |given: &Option<String>| given.is_none();
+        for (name, given) in [
+            (pname, &self.s.parameters_file),
+            (rname, &self.s.results_file),
+        ] {
+            let path = dir.join(name);
+            if !self.s.file_save {
+                std::fs::remove_file(&path).ok();
+            } else if !self.s.file_tag && !temp(given) {
+                let mut to = path.clone().into_os_string();
+                to.push(format!(".{id}"));
+                std::fs::rename(&path, PathBuf::from(to)).ok();
+            }
+        }
+    }
+}
+
+impl Evaluator for ForkEvaluator {
+    fn run(&self, requests: &[Request]) -> Vec<DriverOutcome> {
+        let chunk = self.s.concurrency.clamp(1, requests.len().max(1));
+        if chunk == 1 {
+            return requests.iter().map(|r| self.run_one(r)).collect();
+        }
+        let mut out = Vec::with_capacity(requests.len());
+        for group in requests.chunks(chunk) {
+            let outcomes: Vec<DriverOutcome> = std::thread::scope(|scope| {
+                let handles: Vec<_> = group
+                    .iter()
+                    .map(|r| scope.spawn(move || self.run_one(r)))
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| {
+                        h.join().unwrap_or_else(|_| {
+                            DriverOutcome::Abort("a driver thread panicked".into())
+                        })
+                    })
+                    .collect()
+            });
+            out.extend(outcomes);
+        }
+        out
+    }
+}
+
+/// If a driver is `mlsm dakota --config FILE` run by this very executable, the path of the base
+/// configuration (relative to `launch_dir`). Anything else (other options, files given, a
+/// different program, a work directory) is forked.
+pub fn in_process_config(
+    words: &[String],
+    launch_dir: &Path,
+    extra_path: &[PathBuf],
+    self_exe: &Path,
+) -> Option<PathBuf> {
+    let (program, rest) = words.split_first()?;
+    let found = if program.contains('/') {
+        Some(launch_dir.join(program))
+    } else {
+        let mut dirs = vec![launch_dir.to_path_buf()];
+        dirs.extend(extra_path.iter().cloned());
+        if let Some(p) = std::env::var_os("PATH") {
+            dirs.extend(std::env::split_paths(&p));
+        }
+        dirs.into_iter()
+            .map(|d| {
+                if d == Path::new(".") {
+                    launch_dir.join(program)
+                } else {
+                    d.join(program)
+                }
+            })
+            .find(|p| p.is_file())
+    }?;
+    let same = match (
+        std::fs::canonicalize(&found),
+        std::fs::canonicalize(self_exe),
+    ) {
+        (Ok(a), Ok(b)) => a == b,
+        _ => false,
+    };
+    if !same {
+        return None;
+    }
+    let (sub, opts) = rest.split_first()?;
+    if sub != "dakota" {
+        return None;
+    }
+    let mut config = None;
+    let mut it = opts.iter();
+    while let Some(o) = it.next() {
+        if o == "--config" || o == "-c" {
+            config = Some(it.next()?.clone());
+        } else if let Some(v) = o.strip_prefix("--config=") {
+            config = Some(v.to_string());
+        } else if o == "--threads" {
+            it.next()?; // results do not depend on the thread count
+        } else if o.starts_with("--threads=") {
+        } else {
+            return None;
+        }
+    }
+    config.map(|c| launch_dir.join(c))
+}
+
+/// Evaluates `mlsm dakota` in-process: the same text pipeline as a forked run (parameters
+/// written in the deck's format and parsed back, so the variables carry the file's 16
+/// significant digits; results written in the driver's format and read by Dakota's rules), so
+/// the numbers are the same as forking gives.
+pub struct InProcessEvaluator {
+    driver: Driver,
+    parameters_format: ParamsFormat,
+    results_format: ResultsFormat,
+}
+
+impl InProcessEvaluator {
+    /// An in-process evaluator running `driver` (built from the deck's `--config` file); the
+    /// formats are the deck's `parameters_format` and `results_format`.
+    pub fn new(
+        driver: Driver,
+        parameters_format: ParamsFormat,
+        results_format: ResultsFormat,
+    ) -> Self {
+        InProcessEvaluator {
+            driver,
+            parameters_format,
+            results_format,
+        }
+    }
+
+    fn run_one(&self, req: &Request) -> DriverOutcome {
+        let id = req.eval_id;
+        let no_results = |why: String| {
+            DriverOutcome::Abort(format!(
+                "Error: cannot open results file for evaluation {id} (the in-process `mlsm \
+                 dakota` wrote none: {why})"
+            ))
+        };
+        let text = write_parameters(
+            std::slice::from_ref(&req.evaluation),
+            self.parameters_format,
+        );
+        let evals = match parse_parameters(&text) {
+            Ok(e) => e,
+            Err(e) => return no_results(e.to_string()),
+        };
+        let Some(ev) = evals.first() else {
+            return no_results("no evaluation in the parameters".into());
+        };
+        let fmt = self.driver.settings.results_format.format();
+        let body = match self.driver.evaluate(ev) {
+            Err(e) => return no_results(e.to_string()),
+            Ok(Outcome::Fail(_)) => write_fail(fmt),
+            Ok(Outcome::Responses(r)) => match write_results(&r, fmt) {
+                Ok(t) => t,
+                Err(e) => return no_results(e.to_string()),
+            },
+        };
+        interpret_results(&body, req, self.results_format, "(in-process results)")
+    }
+}
+
+impl Evaluator for InProcessEvaluator {
+    fn run(&self, requests: &[Request]) -> Vec<DriverOutcome> {
+        // Each request writes its own slot: the result does not depend on the thread count.
+        requests.par_iter().map(|r| self.run_one(r)).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wildcards() {
+        let m = |p: &str, n: &str| {
+            wildcard_match(
+                &p.chars().collect::<Vec<_>>(),
+                &n.chars().collect::<Vec<_>>(),
+            )
+        };
+        assert!(m("*.dat", "a.dat"));
+        assert!(m("a?c", "abc"));
+        assert!(!m("a?c", "ac"));
+        assert!(m("*", ""));
+        assert!(!m("*.dat", "a.dat.bak"));
+    }
+
+    #[test]
+    fn strerror_drops_the_rust_suffix() {
+        let e = std::io::Error::from_raw_os_error(2);
+        assert_eq!(strerror(&e), "No such file or directory");
+    }
+}
