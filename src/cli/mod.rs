@@ -7,6 +7,7 @@
 mod analyze;
 mod bench;
 mod bloch;
+mod calibrate;
 mod dakota;
 mod dispersion;
 mod run;
@@ -45,6 +46,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Dakota analysis driver: `mlsm dakota --config BASE.toml PARAMS RESULTS`.
     Dakota(dakota::DakotaArgs),
+    /// Run a Dakota NL2SOL calibration deck with the real Dakota or the built-in solver.
+    Calibrate(calibrate::CalibrateArgs),
     /// Re-run the analysis of an earlier run (OUT_DIR/config.toml + traces.csv): picks,
     /// velocities, ratios, analysis.json and spectra.csv.
     Analyze(analyze::AnalyzeArgs),
@@ -172,6 +175,7 @@ pub fn main() -> i32 {
         Command::Config(a) => config_cmd(a),
         Command::Bench(a) => bench::run(a),
         Command::Dakota(a) => dakota::run(a),
+        Command::Calibrate(a) => calibrate::run(a),
         Command::Analyze(a) => analyze::run(a),
         Command::Theory(a) => theory::run(a),
         Command::Dispersion(a) => dispersion::run(a),
