@@ -34,6 +34,7 @@ pub mod fem;
 pub mod io;
 pub mod lattice;
 pub mod optim;
+pub mod plot;
 pub mod signal;
 pub mod sim;
 pub mod theory;
