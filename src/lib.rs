@@ -18,6 +18,9 @@
 //! - [`calibrate`]: `mlsm calibrate`, the built-in NL2SOL fallback running a deck's driver as Dakota does.
 //! - [`signal`]: spectra, arrival picking, regressions.
 //! - [`theory`]: modified couple stress theory, lattice long-wave relations, Rayleigh speed.
+//! - [`analysis`]: traces → picks, velocities, ratios, responses; the dispersion study.
+//! - [`driver`]: the Dakota analysis driver's logic; [`calibrate`]: the built-in fallback.
+//! - [`fem`]: the P1-triangle FEM cross-check; [`plot`]: figures (PNG/SVG, embedded font).
 //! - [`io`]: atomic writes, CSV, JSON, VTK.
 //! - [`cli`]: the `mlsm` command line.
 
