@@ -21,6 +21,7 @@
 //! - [`analysis`]: traces → picks, velocities, ratios, responses; the dispersion study.
 //! - [`driver`]: the Dakota analysis driver's logic; [`calibrate`]: the built-in fallback.
 //! - [`fem`]: the P1-triangle FEM cross-check; [`plot`]: figures (PNG/SVG, embedded font).
+//! - [`reproduce`]: the paper reproduction studies (data, figures, report rows; no I/O).
 //! - [`io`]: atomic writes, CSV, JSON, VTK.
 //! - [`cli`]: the `mlsm` command line.
 
@@ -40,6 +41,7 @@ pub mod io;
 pub mod lattice;
 pub mod optim;
 pub mod plot;
+pub mod reproduce;
 pub mod signal;
 pub mod sim;
 pub mod theory;
