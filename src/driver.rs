@@ -30,6 +30,7 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::analysis::dispersion::{phase_at_source_frequency, DispersionError};
 use crate::analysis::responses::{self, ResponseName, Targets};
 use crate::analysis::{analyze, AnalysisSettings};
 use crate::config::{self, parse_config, Setup};
@@ -232,9 +233,20 @@ impl Driver {
         };
         let an = analyze(setup, &out.traces, &self.analysis)
             .map_err(|e| SetupError::Analysis(e.to_string()))?;
+        let phase = if self.names.iter().any(|n| n.needs_phase()) {
+            match phase_at_source_frequency(setup, &out.traces, &self.analysis.phase_windows()) {
+                Ok(p) => Some(p),
+                // No propagating S (or P) at the source frequency for these inputs.
+                Err(e @ DispersionError::AboveCutoff { .. }) => return Ok(Err(e.to_string())),
+                Err(e) => return Err(SetupError::Analysis(e.to_string())),
+            }
+        } else {
+            None
+        };
         Ok(responses::evaluate(
             &self.names,
             &an,
+            phase.as_ref(),
             &self.settings.targets,
         ))
     }

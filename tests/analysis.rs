@@ -669,7 +669,8 @@ fn bad_input_gives_clear_errors_or_no_pick_status() {
         .iter()
         .all(|r| r.p.status == PickStatus::Picked));
     let names = [mlsm::analysis::responses::ResponseName::CS];
-    let e = mlsm::analysis::responses::evaluate(&names, &an, &Default::default()).unwrap_err();
+    let e =
+        mlsm::analysis::responses::evaluate(&names, &an, None, &Default::default()).unwrap_err();
     assert!(e.contains("no S velocity"), "{e}");
     // Traces shorter than the arrival window: the run stops before S reaches the far
     // receivers, which get the status `trace_too_short`, never a number.
@@ -843,4 +844,52 @@ fn dispersion_cli_is_deterministic_across_thread_counts_and_refuses_bad_lists() 
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains(frag), "{args:?}: {err}");
     }
+}
+
+/// The phase measurement behind the `*_phase*` Dakota responses (issue 2's calibration) on the
+/// CI copper model, against the exact lattice: with ζ = 0 (no damping, so the lattice is
+/// linear and Bloch applies) the P and S phase velocities at the source's 2 MHz agree with
+/// the leapfrog-discretised Bloch values to 5e-3. The tolerance: the first 2-D near-field
+/// correction is 1/(8 k² r₁ r₂) < 1e-4 here; what remains is the windowing of the dispersed
+/// S packet and the other wave's near field on each component, measured at ≤ 2.1e-3 when
+/// written (so 5e-3 is a bound, not a fit). At I = I⁰ the ratio is the relaxed one, below
+/// √3; near the rotational resonance (I = 3.6 I⁰) it is copper's 1.93, above √3: the
+/// finite-frequency effect that makes the paper's target reachable at all.
+#[test]
+fn phase_velocities_at_the_source_frequency_match_the_leapfrog_lattice() {
+    let dir = tempfile::tempdir().unwrap();
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("dakota/ci_copper.toml");
+    let phase = |name: &str, xi: f64, inertia: f64| -> serde_json::Value {
+        let out = dir.path().join(name);
+        let o = mlsm()
+            .arg("run")
+            .arg(&base)
+            .args(["-q", "--set", "damping.zeta=0.0"])
+            .args(["--set", &format!("lattice.stiffness_ratio={xi}")])
+            .args(["--set", &format!("lattice.inertia={inertia}")])
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_str(&read(&out.join("phase.json"))).unwrap()
+    };
+    let mut ratios = Vec::new();
+    for (name, xi, inertia) in [("reference", 0.2, 0.4915), ("resonant", 0.1, 1.7676)] {
+        let ph = phase(name, xi, inertia);
+        for w in ["p", "s"] {
+            let m = &ph[w];
+            assert_eq!(m["status"], "measured", "{name} {w}");
+            assert_eq!(m["receivers"].as_array().unwrap().len(), 16, "{name} {w}");
+            let rel = m["rel_diff_leapfrog"].as_f64().unwrap();
+            println!(
+                "{name} {w}: c = {} km/s, leapfrog Bloch rel. diff {rel:e}",
+                m["c_km_s"]
+            );
+            assert!(rel.abs() <= 5e-3, "{name} {w}: {rel}");
+        }
+        ratios.push(ph["p"]["c_km_s"].as_f64().unwrap() / ph["s"]["c_km_s"].as_f64().unwrap());
+    }
+    let sqrt3 = 3f64.sqrt();
+    assert!(ratios[0] < sqrt3 && ratios[1] > 1.9, "{ratios:?}");
 }

@@ -664,19 +664,17 @@ fn nist_misra1a_dakota_and_fallback_agree() {
     assert!((j["best_residual_norm"].as_f64().unwrap() / s.best_residual_norm - 1.0).abs() < 1e-9);
 }
 
-/// Acceptance 3, the CI copper deck (`dakota/ci_copper_nl2sol.in`) with `--solver builtin` and
-/// `--solver dakota`.
+/// The CI copper deck (`dakota/ci_copper_nl2sol.in`) with `--solver builtin` and with the real
+/// Dakota (`--solver dakota`): issue 2's "the CI-sized NL2SOL deck converges and its identified
+/// inputs reproduce the target ratio to ≤ 1e-3", and issue 3's copper comparison.
 ///
-/// The identified inputs are *not* comparable to 1e-3: the residuals (per-receiver P/Rayleigh
-/// velocity ratios against copper's 1.9304) come from arrival picks on a 0.02 µs time grid, so
-/// they are piecewise smooth with jumps (a relative FD step of 1e-3 in ξ moves them by up to
-/// 1e-3 in either direction), and the data do not determine (ζ, ξ, I) separately: a curve of
-/// (ξ, I) pairs gives residuals of a few 1e-3 (e.g. ξ = 0.05 at I = 0.31, ξ ≈ 0.13 at I = 3),
-/// and Dakota's own 95% intervals for ζ and I span zero. Both solvers end on this noise floor
-/// at different points (Dakota: FALSE CONVERGENCE near ζ 0.120, ξ 0.181, I 0.399 with norm
-/// 0.0624). So the comparison is of the residuals: the built-in solver's residual norm must
-/// not exceed Dakota's by more than 5% (it was 0.0602 vs 0.0624 when written), and both must
-/// stay inside the bounds.
+/// One residual (c_P/c_S at 2 MHz against 1.9304) for three inputs: the solutions form a
+/// two-parameter family, so the two solvers stop at different members (when written: Dakota at
+/// ζ 0.060, ξ 0.147, I 2.33; built-in at ζ 0, ξ 0.100, I 1.77) and the identified inputs are not
+/// comparable. What is compared is what the deck asks for: both must stop on NL2SOL's absolute
+/// function convergence (½r² ≤ 1.25e-7, |r| ≤ 5e-4), inside the bounds; and re-running
+/// `mlsm run` at each identified point must give the same ratio (through `phase.json`), within
+/// 1e-3 of 1.9304.
 #[test]
 fn ci_copper_deck_builtin_vs_dakota() {
     let Some(_) = require_dakota("ci_copper_deck_builtin_vs_dakota") else {
@@ -686,22 +684,54 @@ fn ci_copper_deck_builtin_vs_dakota() {
     let (b, _) = calibrate_json(dir.path(), "ci_copper_nl2sol.in", &["--solver", "builtin"]);
     let (d, err) = calibrate_json(dir.path(), "ci_copper_nl2sol.in", &["--solver", "dakota"]);
     assert!(err.contains("solver: Dakota"), "{err}");
-    let nb = b["best_residual_norm"].as_f64().unwrap();
-    let nd = d["best_residual_norm"].as_f64().unwrap();
-    println!("copper: built-in norm {nb}, Dakota norm {nd}");
-    println!("built-in {:?}\nDakota   {:?}", best(&b), best(&d));
-    assert!(nb <= 1.05 * nd, "built-in {nb} vs Dakota {nd}");
-    let (lo, hi) = ([0.0, 0.05, 0.03], [0.3, 1.0, 30.0]);
-    for x in [best(&b), best(&d)] {
+    let (lo, hi) = ([0.0, 0.1, 0.3], [0.06, 0.5, 10.0]);
+    for (who, j) in [("built-in", &b), ("Dakota", &d)] {
+        let x = best(j);
+        let r = j["best_residual_terms"].as_array().unwrap();
+        assert_eq!(r.len(), 1, "{who}");
+        let r = r[0].as_f64().unwrap();
+        println!(
+            "copper {who}: x = {x:?}, residual {r:e}, {}",
+            j["termination"]
+        );
+        assert!(
+            j["termination"]
+                .as_str()
+                .unwrap()
+                .contains("ABSOLUTE FUNCTION CONVERGENCE"),
+            "{who}: {}",
+            j["termination"]
+        );
+        assert!(r.abs() <= 5e-4, "{who}: residual {r}");
         for k in 0..3 {
-            assert!(x[k] >= lo[k] && x[k] <= hi[k], "{x:?}");
+            assert!(x[k] >= lo[k] && x[k] <= hi[k], "{who}: {x:?}");
         }
+        // The identified inputs through `mlsm run`.
+        let out = dir.path().join(format!("run-{who}"));
+        let o = mlsm()
+            .current_dir(dir.path())
+            .args(["run", "ci_copper.toml", "-q", "--out"])
+            .arg(&out)
+            .args(["--set", &format!("damping.zeta={:?}", x[0])])
+            .args(["--set", &format!("lattice.stiffness_ratio={:?}", x[1])])
+            .args(["--set", &format!("lattice.inertia={:?}", x[2])])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o).1);
+        let ph: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("phase.json")).unwrap())
+                .unwrap();
+        let ratio = ph["p"]["c_km_s"].as_f64().unwrap() / ph["s"]["c_km_s"].as_f64().unwrap();
+        // The built-in solver's numbers are exact; Dakota prints its best point to 11 digits,
+        // and the rounded point's ratio differs by the damping jitter (≤ 1e-4 at ζ ≤ 0.06).
+        let rerun = (ratio - 1.9304) / 1.9304;
+        if who == "built-in" {
+            assert_eq!(rerun, r, "run and driver differ");
+        } else {
+            assert!((rerun - r).abs() <= 1e-4, "Dakota: rerun {rerun} vs {r}");
+        }
+        assert!((ratio / 1.9304 - 1.0).abs() <= 1e-3, "{who}: ratio {ratio}");
     }
-    // The same deck gives the same number of residual terms from both.
-    assert_eq!(
-        b["best_residual_terms"].as_array().unwrap().len(),
-        d["best_residual_terms"].as_array().unwrap().len()
-    );
 }
 
 /// `--solver dakota` runs the real Dakota and its JSON reads Dakota's blocks (y = a + b t with

@@ -44,12 +44,13 @@ fn require_dakota(test: &str) -> Option<PathBuf> {
     }
 }
 
-/// A scratch directory holding the CI base configuration.
+/// A scratch directory holding a small base configuration with five surface P/R ratio
+/// residuals (several functions, fast): the protocol tests' model.
 fn workdir() -> tempfile::TempDir {
     let dir = tempfile::tempdir().unwrap();
     std::fs::copy(
-        root().join("dakota/ci_copper.toml"),
-        dir.path().join("ci_copper.toml"),
+        root().join("tests/data/dakota-configs/surface_pr.toml"),
+        dir.path().join("surface_pr.toml"),
     )
     .unwrap();
     dir
@@ -100,22 +101,22 @@ fn setup_errors_write_no_results_and_name_the_item() {
             "cannot read the base configuration missing.toml",
         ),
         (
-            "ci_copper.toml".into(),
+            "surface_pr.toml".into(),
             params_file(&[("zeta", 0.1), ("bogus", 1.0), ("inertia", 0.3)], 5, 1),
             "variable `bogus` is not mapped",
         ),
         (
-            "ci_copper.toml".into(),
+            "surface_pr.toml".into(),
             params_file(&TABLE2, 6, 1),
             "Dakota asks for 6 functions but the responses configured",
         ),
         (
-            "ci_copper.toml".into(),
+            "surface_pr.toml".into(),
             params_file(&[("zeta", 1.5), ("xi", 0.2), ("inertia", 0.3)], 5, 1),
             "`damping.zeta` = 1.5: must be in [0, 1]",
         ),
         (
-            "ci_copper.toml".into(),
+            "surface_pr.toml".into(),
             params_file(&TABLE2, 5, 5),
             "Hessians were requested",
         ),
@@ -144,7 +145,7 @@ fn unstable_inputs_are_a_physical_failure() {
     // I = 0.01 mg·mm² puts Ω_r at 432 rad/µs, so the fixed Δt = 20 ns exceeds Δt_cr.
     let (o, res) = run_driver(
         dir.path(),
-        "ci_copper.toml",
+        "surface_pr.toml",
         &params_file(&[("zeta", 0.1), ("xi", 0.2), ("inertia", 0.01)], 5, 1),
     );
     assert!(o.status.success());
@@ -155,7 +156,7 @@ fn unstable_inputs_are_a_physical_failure() {
 #[test]
 fn driver_values_and_gradients_match_standalone_runs_bit_for_bit() {
     let dir = workdir();
-    let (o, res) = run_driver(dir.path(), "ci_copper.toml", &params_file(&TABLE2, 5, 3));
+    let (o, res) = run_driver(dir.path(), "surface_pr.toml", &params_file(&TABLE2, 5, 3));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let res = res.unwrap();
     let values: Vec<f64> = res
@@ -181,7 +182,7 @@ fn driver_values_and_gradients_match_standalone_runs_bit_for_bit() {
         let out = dir.path().join(name);
         let mut c = mlsm();
         c.current_dir(dir.path())
-            .args(["run", "ci_copper.toml", "-q", "--out"])
+            .args(["run", "surface_pr.toml", "-q", "--out"])
             .arg(&out);
         for s in sets {
             c.args(["--set", s]);
@@ -288,7 +289,7 @@ fn tabular(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 
 fn study_deck(name: &str, interface_extra: &str, fail_extra: &str, points: &str) -> String {
     format!(
-        "environment\n  tabular_data\n    tabular_data_file = '{name}.dat'\nmethod\n  list_parameter_study\n    list_of_points = {points}\nvariables\n  continuous_design = 3\n    descriptors 'zeta' 'xi' 'inertia'\ninterface\n  analysis_drivers = 'mlsm dakota --config ci_copper.toml'\n    fork\n      parameters_file = 'params.in'\n      results_file = 'results.out'\n      file_tag\n{interface_extra}{fail_extra}responses\n  response_functions = 5\n  no_gradients\n  no_hessians\n"
+        "environment\n  tabular_data\n    tabular_data_file = '{name}.dat'\nmethod\n  list_parameter_study\n    list_of_points = {points}\nvariables\n  continuous_design = 3\n    descriptors 'zeta' 'xi' 'inertia'\ninterface\n  analysis_drivers = 'mlsm dakota --config surface_pr.toml'\n    fork\n      parameters_file = 'params.in'\n      results_file = 'results.out'\n      file_tag\n{interface_extra}{fail_extra}responses\n  response_functions = 5\n  no_gradients\n  no_hessians\n"
     )
 }
 
@@ -305,7 +306,7 @@ fn real_dakota_concurrent_work_directories_match_serial() {
         study_deck("serial", "", "", POINTS),
     )
     .unwrap();
-    let conc = "      work_directory named 'wd' directory_tag\n        link_files = 'ci_copper.toml'\n        directory_save\n    asynchronous evaluation_concurrency = 2\n";
+    let conc = "      work_directory named 'wd' directory_tag\n        link_files = 'surface_pr.toml'\n        directory_save\n    asynchronous evaluation_concurrency = 2\n";
     std::fs::write(
         dir.path().join("conc.in"),
         study_deck("conc", conc, "", POINTS),

@@ -118,6 +118,8 @@ pub enum DispersionError {
     },
     #[error("the configuration has no source (source.enabled = false): nothing to measure")]
     NoSource,
+    #[error("phase velocities at the source frequency need a Ricker source (source.wavelet = \"ricker\"): its centre frequency is the frequency measured")]
+    NotRicker,
     #[error("the dispersion study needs at least 2 buried receivers on one ray from the source (receivers.points below the surface); found {found}")]
     TooFewReceivers { found: usize },
     #[error("the buried receivers must lie on one ray from the source: their directions span {spread_deg:.3}° (allowed ≤ 2°)")]
@@ -433,33 +435,37 @@ fn line_receivers(setup: &Setup) -> Result<(Vec<RayReceiver>, f64), DispersionEr
     Ok((out, mean))
 }
 
-/// Tukey window value at time offset `u` from the centre: flat half-width `l`, taper `tau`.
-fn tukey(u: f64, l: f64, tau: f64) -> f64 {
-    let a = u.abs();
-    if a <= l {
-        1.0
-    } else if tau > 0.0 && a < l + tau {
-        let x = (a - l) / tau;
-        (0.5 * std::f64::consts::PI * x).cos().powi(2)
+/// Window value at time `t`: 1 on the flat part [a, b], a cos² taper of length `tau` on
+/// either side, 0 beyond (a Tukey window when centred).
+fn window(t: f64, a: f64, b: f64, tau: f64) -> f64 {
+    let d = if t < a {
+        a - t
+    } else if t > b {
+        t - b
+    } else {
+        return 1.0;
+    };
+    if tau > 0.0 && d < tau {
+        (0.5 * std::f64::consts::PI * d / tau).cos().powi(2)
     } else {
         0.0
     }
 }
 
-/// Windowed Fourier coefficient Σ x_n w(t_n − centre) e^{−iωt_n} dt and the bound Σ|x_n w_n| dt.
+/// Windowed Fourier coefficient Σ x_n w(t_n) e^{−iωt_n} dt (flat part [a, b], taper `tau`)
+/// and the bound Σ|x_n w_n| dt.
 fn windowed_coefficient(
     x: &[f64],
     times: &[f64],
     dt: f64,
     omega: f64,
-    centre: f64,
-    l: f64,
+    (a, b): (f64, f64),
     tau: f64,
 ) -> (Complex<f64>, f64) {
     let mut s = Complex::new(0.0, 0.0);
     let mut bound = 0.0;
     for (v, t) in x.iter().zip(times) {
-        let w = tukey(t - centre, l, tau);
+        let w = window(*t, a, b, tau);
         if w == 0.0 {
             continue;
         }
@@ -483,8 +489,11 @@ struct Plan {
 struct FreqPlan {
     f: f64,
     omega: f64,
+    /// Window half-width and taper (µs) of P and of S.
     l: f64,
     tau: f64,
+    l_s: f64,
+    tau_s: f64,
     k_p: f64,
     k_s: f64,
     vg_p: f64,
@@ -516,7 +525,7 @@ pub fn run_study(
                 f_mhz: fp.f,
                 failure,
             })?;
-            let res = measure(&plan, fp, &setup, &out.traces, options)?;
+            let res = measure(&plan, fp, &setup, &out.traces, options, Separation::Time)?;
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(&format!(
                 "dispersion: {} MHz done ({k}/{n}): c_P = {}, c_S = {} km/s",
@@ -572,6 +581,11 @@ fn prepare(
         return bad("mcst_l_mm", options.mcst_l_mm, "must be ≥ 0 (mm)");
     }
     let setup = config::load(text, name, overrides)?;
+    plan_for(setup)
+}
+
+/// The receivers, branches and long-wave speeds of a validated setup.
+fn plan_for(setup: Setup) -> Result<Plan, DispersionError> {
     let (receivers, angle) = line_receivers(&setup)?;
     let branches = Branches::new(setup.params, angle);
     let p = &setup.params;
@@ -595,74 +609,144 @@ fn plan_frequencies(
     plan: &Plan,
     options: &DispersionOptions,
 ) -> Result<Vec<FreqPlan>, DispersionError> {
-    let b = &plan.branches;
-    let (top_p, top_s) = (b.cutoff(Wave::P), b.cutoff(Wave::S));
-    let (fc_p, fc_s) = (top_p / TWO_PI, top_s / TWO_PI);
-    let direction_deg = b.angle.to_degrees();
     let sample_us = plan.setup.dt * plan.setup.sample_every as f64;
     let r_max = plan.receivers.iter().map(|r| r.2).fold(0.0, f64::max);
     let mut out = Vec::with_capacity(options.freqs_mhz.len());
     for &f in &options.freqs_mhz {
-        let omega = TWO_PI * f;
-        let above = |wave: &'static str, cutoff: f64, other: &'static str, other_f: f64| {
-            DispersionError::AboveCutoff {
-                f_mhz: f,
-                wave,
-                cutoff_mhz: cutoff,
-                cutoff_rad_us: cutoff * TWO_PI,
-                direction_deg,
-                other_wave: other,
-                other_mhz: other_f,
-                limit_mhz: fc_p.min(fc_s),
-            }
-        };
-        let k_s = b
-            .k_of(Wave::S, omega)
-            .ok_or_else(|| above("S", fc_s, "P", fc_p))?;
-        let k_p = b
-            .k_of(Wave::P, omega)
-            .ok_or_else(|| above("P", fc_p, "S", fc_s))?;
-        let limit = 1.0 / (8.0 * f);
-        if sample_us > limit * (1.0 + 1e-12) {
-            return Err(DispersionError::SampleIntervalTooCoarse {
-                sample_us,
-                f_mhz: f,
-                limit_us: limit,
-            });
-        }
-        let (vg_p, vg_s) = (
-            b.group_velocity(Wave::P, k_p),
-            b.group_velocity(Wave::S, k_s),
-        );
+        let mut fp = freq_plan(plan, f, options.window_periods, options.taper_periods)?;
         let tc = 1.5 / f;
-        let (l, tau) = (options.window_periods / f, options.taper_periods / f);
         // The S window of the farthest receiver must have passed (group velocity floored
         // at a tenth of c_S so that a flat branch cannot ask for an endless run).
-        let vg_floor = vg_s.max(0.1 * plan.c_s_relaxed);
-        let needed = tc + r_max / vg_floor + l + tau + 2.0 * sample_us;
-        let duration = plan.setup.raw.time.duration.max(needed);
-        let overrides = vec![
+        let vg_floor = fp.vg_s.max(0.1 * plan.c_s_relaxed);
+        let needed = tc + r_max / vg_floor + fp.l_s + fp.tau_s + 2.0 * sample_us;
+        fp.duration = plan.setup.raw.time.duration.max(needed);
+        fp.overrides = vec![
             "source.enabled=true".to_string(),
             "source.wavelet=\"ricker\"".to_string(),
             format!("source.frequency={f:?}"),
             format!("source.period={:?}", 1.0 / f),
             format!("source.delay={:?}", 1.0 / f),
-            format!("time.duration={duration:?}"),
+            format!("time.duration={:?}", fp.duration),
         ];
-        out.push(FreqPlan {
-            f,
-            omega,
-            l,
-            tau,
-            k_p,
-            k_s,
-            vg_p,
-            vg_s,
-            duration,
-            overrides,
-        });
+        out.push(fp);
     }
     Ok(out)
+}
+
+/// Wave numbers, group velocities and windows at one frequency `f` (MHz); the run's duration
+/// and overrides are left to the caller.
+fn freq_plan(
+    plan: &Plan,
+    f: f64,
+    window_periods: f64,
+    taper_periods: f64,
+) -> Result<FreqPlan, DispersionError> {
+    let b = &plan.branches;
+    let (top_p, top_s) = (b.cutoff(Wave::P), b.cutoff(Wave::S));
+    let (fc_p, fc_s) = (top_p / TWO_PI, top_s / TWO_PI);
+    let direction_deg = b.angle.to_degrees();
+    let sample_us = plan.setup.dt * plan.setup.sample_every as f64;
+    let omega = TWO_PI * f;
+    let above = |wave: &'static str, cutoff: f64, other: &'static str, other_f: f64| {
+        DispersionError::AboveCutoff {
+            f_mhz: f,
+            wave,
+            cutoff_mhz: cutoff,
+            cutoff_rad_us: cutoff * TWO_PI,
+            direction_deg,
+            other_wave: other,
+            other_mhz: other_f,
+            limit_mhz: fc_p.min(fc_s),
+        }
+    };
+    let k_s = b
+        .k_of(Wave::S, omega)
+        .ok_or_else(|| above("S", fc_s, "P", fc_p))?;
+    let k_p = b
+        .k_of(Wave::P, omega)
+        .ok_or_else(|| above("P", fc_p, "S", fc_s))?;
+    let limit = 1.0 / (8.0 * f);
+    if sample_us > limit * (1.0 + 1e-12) {
+        return Err(DispersionError::SampleIntervalTooCoarse {
+            sample_us,
+            f_mhz: f,
+            limit_us: limit,
+        });
+    }
+    Ok(FreqPlan {
+        f,
+        omega,
+        l: window_periods / f,
+        tau: taper_periods / f,
+        l_s: window_periods / f,
+        tau_s: taper_periods / f,
+        k_p,
+        k_s,
+        vg_p: b.group_velocity(Wave::P, k_p),
+        vg_s: b.group_velocity(Wave::S, k_s),
+        duration: plan.setup.raw.time.duration,
+        overrides: Vec::new(),
+    })
+}
+
+/// Windows of [`phase_at_source_frequency`] (periods of the source frequency).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhaseWindows {
+    pub p_window_periods: f64,
+    pub p_taper_periods: f64,
+    pub s_window_periods: f64,
+    pub s_taper_periods: f64,
+}
+
+/// How a receiver's P and S are told apart.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Separation {
+    /// By time: a receiver is used only where the P and S windows do not overlap.
+    Time,
+    /// By polarisation only: P on the radial, S on the transverse component (their far fields
+    /// are orthogonal; the other wave's near field, O(1/kr), is not removed).
+    Polarisation,
+}
+
+/// Phase velocities of P and S at the run's own Ricker centre frequency f, on its buried ray:
+/// the measurement of the study (module docs) applied to one finished run, for the Dakota
+/// driver's `*_phase*` responses (Table 1's speeds are "at a given frequency", Eq. 78).
+///
+/// P and S are told apart by polarisation, not by time: near the rotational resonance the
+/// S group velocity at f changes several-fold with the inputs, so a time-separation rule
+/// would change the receiver set (and jump the response) during a calibration. A receiver is
+/// used for a wave when its whole window lies inside the record. The windows (flat
+/// half-width and taper, in periods 1/f) are given per wave: P is hardly dispersive at f, so
+/// a narrow window keeps the S near field out of it; the S packet near the resonance is
+/// spread over several periods and needs a wide one.
+pub fn phase_at_source_frequency(
+    setup: &Setup,
+    traces: &Traces,
+    windows: &PhaseWindows,
+) -> Result<FrequencyResult, DispersionError> {
+    let src = setup.source.ok_or(DispersionError::NoSource)?;
+    let f = match src.wavelet {
+        crate::sim::source::Wavelet::Ricker { frequency, .. } => frequency,
+        crate::sim::source::Wavelet::Cosine { .. } => return Err(DispersionError::NotRicker),
+    };
+    let plan = plan_for(setup.clone())?;
+    let mut fp = freq_plan(&plan, f, windows.p_window_periods, windows.p_taper_periods)?;
+    fp.l_s = windows.s_window_periods / f;
+    fp.tau_s = windows.s_taper_periods / f;
+    let options = DispersionOptions {
+        freqs_mhz: vec![f],
+        window_periods: windows.p_window_periods,
+        taper_periods: windows.p_taper_periods,
+        ..DispersionOptions::default()
+    };
+    measure(
+        &plan,
+        &fp,
+        setup,
+        traces,
+        &options,
+        Separation::Polarisation,
+    )
 }
 
 fn measure(
@@ -671,6 +755,7 @@ fn measure(
     setup: &Setup,
     traces: &Traces,
     options: &DispersionOptions,
+    separation: Separation,
 ) -> Result<FrequencyResult, DispersionError> {
     let aerr = |e: AnalysisError| DispersionError::Analysis {
         f_mhz: fp.f,
@@ -702,8 +787,8 @@ fn measure(
         .iter()
         .map(|(_, _, r)| {
             let p_end = tc + r / fp.vg_p + fp.l + fp.tau;
-            let s_start = tc + r / fp.vg_s - fp.l - fp.tau;
-            p_end <= s_start
+            let s_start = tc + r / fp.vg_s - fp.l_s - fp.tau_s;
+            separation == Separation::Polarisation || p_end <= s_start
         })
         .collect();
     let b = &plan.branches;
@@ -719,8 +804,16 @@ fn measure(
                 Wave::P => &pol[j].radial,
                 Wave::S => &pol[j].transverse,
             };
-            let (c, bound) =
-                windowed_coefficient(x, &traces.times, dt, fp.omega, tc + r / vg, fp.l, fp.tau);
+            let centre = tc + r / vg;
+            let (span, tau) = match wave {
+                Wave::P => ((centre - fp.l, centre + fp.l), fp.tau),
+                Wave::S => ((centre - fp.l_s, centre + fp.l_s), fp.tau_s),
+            };
+            let (first, last) = (traces.times[0], traces.times[traces.times.len() - 1]);
+            if span.0 - tau < first || span.1 + tau > last {
+                continue;
+            }
+            let (c, bound) = windowed_coefficient(x, &traces.times, dt, fp.omega, span, tau);
             if !(bound > 0.0 && c.norm() >= 1e-6 * bound) {
                 continue;
             }

@@ -190,6 +190,17 @@ pub struct AnalysisSettings {
     pub min_span_wavelengths: f64,
     /// Velocity-fit options.
     pub fit: VelocityFitOptions,
+    /// Phase velocities at the source frequency (the `*_phase*` Dakota responses,
+    /// `phase.json` of `mlsm run`): flat half-width of the P window about each receiver's
+    /// Bloch group arrival, in periods 1/f. Default 0.75 (P is hardly dispersive).
+    pub phase_p_window_periods: f64,
+    /// Cosine taper outside it, in periods 1/f. Default 0.25.
+    pub phase_p_taper_periods: f64,
+    /// The same for S. Default 2 and 1: P and S are told apart by polarisation, so the S
+    /// window may be wide, and it must be to follow the S packet near the rotational
+    /// resonance, which is spread over several periods.
+    pub phase_s_window_periods: f64,
+    pub phase_s_taper_periods: f64,
 }
 
 impl Default for AnalysisSettings {
@@ -205,6 +216,10 @@ impl Default for AnalysisSettings {
             r_min_fraction: 0.6,
             min_span_wavelengths: 1.0,
             fit: VelocityFitOptions::default(),
+            phase_p_window_periods: 0.75,
+            phase_p_taper_periods: 0.25,
+            phase_s_window_periods: 2.0,
+            phase_s_taper_periods: 1.0,
         }
     }
 }
@@ -336,6 +351,16 @@ pub fn wavelet_centre(w: &Wavelet) -> f64 {
 }
 
 impl AnalysisSettings {
+    /// The windows of the phase measurement at the source frequency.
+    pub fn phase_windows(&self) -> dispersion::PhaseWindows {
+        dispersion::PhaseWindows {
+            p_window_periods: self.phase_p_window_periods,
+            p_taper_periods: self.phase_p_taper_periods,
+            s_window_periods: self.phase_s_window_periods,
+            s_taper_periods: self.phase_s_taper_periods,
+        }
+    }
+
     /// Check the ranges of the settings.
     pub fn validate(&self) -> Result<(), AnalysisError> {
         let bad = |k: &str, v: f64, allowed: &str| {
@@ -385,6 +410,21 @@ impl AnalysisSettings {
                 s.min_delay_after_p_us,
                 "must be finite and ≥ 0 (µs)",
             );
+        }
+        for (k, v, zero_ok) in [
+            ("phase_p_window_periods", self.phase_p_window_periods, false),
+            ("phase_p_taper_periods", self.phase_p_taper_periods, true),
+            ("phase_s_window_periods", self.phase_s_window_periods, false),
+            ("phase_s_taper_periods", self.phase_s_taper_periods, true),
+        ] {
+            if !(v.is_finite() && (v > 0.0 || (zero_ok && v == 0.0))) {
+                let allowed = if zero_ok { "≥ 0" } else { "> 0" };
+                return bad(
+                    k,
+                    v,
+                    &format!("must be finite and {allowed} (periods of the source frequency)"),
+                );
+            }
         }
         let prefix =
             |e: SignalError, k: &str| AnalysisError::Settings(format!("`analysis.{k}`: {e}"));

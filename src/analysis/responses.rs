@@ -9,6 +9,16 @@
 //! | `ps_ratio`, `pr_ratio` | 1 each | c_P/c_S (P/S group), c_P/c_R (surface) from the fits |
 //! | `poisson_ps`, `poisson_pr` | 1 each | Poisson's ratio from those (Eq. 75) |
 //! | `c_p_residual`, `c_s_residual` | 1 each | (c − target)/target against copper's absolute speeds (an extension) |
+//! | `ps_phase_ratio_residual` | 1 | (c_P(f)/c_S(f) − target_ratio)/target_ratio with *phase* velocities at the source's Ricker centre frequency f on the buried ray: Eq. 78 with speeds "at a given frequency" |
+//! | `ps_phase_ratio`, `c_p_phase`, `c_s_phase` | 1 each | c_P(f)/c_S(f), c_P(f), c_S(f) (km/s) from that measurement |
+//! | `c_p_phase_residual`, `c_s_phase_residual` | 1 each | (c(f) − target)/target against copper's absolute speeds |
+//!
+//! The phase velocities come from [`super::dispersion::phase_at_source_frequency`]: the
+//! windowed Fourier phase at f along the buried ray, its least-squares slope k, c = 2πf/k.
+//! Unlike first arrivals, which travel at the fastest group velocity in the band (never
+//! slower than the relaxed c_S, so c_P/c_S ≤ √3 for any inputs: physics.md), the phase
+//! velocity at f falls as f approaches the lower S branch's cut-off ω_c. That is how a
+//! ratio such as copper's 1.9304 is reachable at all.
 //!
 //! The P/S group is the analysis's `ps_receivers` (module docs of [`super`]): buried
 //! receivers when the layout has at least two, else the surface line. Its size is fixed by
@@ -19,6 +29,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::dispersion::{FrequencyResult, Wave};
 use super::{Analysis, AnalysisSettings};
 use crate::config::Setup;
 
@@ -39,10 +50,16 @@ pub enum ResponseName {
     PoissonPr,
     CPResidual,
     CSResidual,
+    PsPhaseRatioResidual,
+    PsPhaseRatio,
+    CPPhase,
+    CSPhase,
+    CPPhaseResidual,
+    CSPhaseResidual,
 }
 
 /// All names, for messages.
-pub const NAMES: &str = "ps_ratio_residuals, ps_ratios, pr_ratio_residuals, pr_ratios, c_p, c_s, c_r, ps_ratio, pr_ratio, poisson_ps, poisson_pr, c_p_residual, c_s_residual";
+pub const NAMES: &str = "ps_ratio_residuals, ps_ratios, pr_ratio_residuals, pr_ratios, c_p, c_s, c_r, ps_ratio, pr_ratio, poisson_ps, poisson_pr, c_p_residual, c_s_residual, ps_phase_ratio_residual, ps_phase_ratio, c_p_phase, c_s_phase, c_p_phase_residual, c_s_phase_residual";
 
 impl ResponseName {
     pub fn parse(s: &str) -> Option<ResponseName> {
@@ -61,8 +78,28 @@ impl ResponseName {
             "poisson_pr" => PoissonPr,
             "c_p_residual" => CPResidual,
             "c_s_residual" => CSResidual,
+            "ps_phase_ratio_residual" => PsPhaseRatioResidual,
+            "ps_phase_ratio" => PsPhaseRatio,
+            "c_p_phase" => CPPhase,
+            "c_s_phase" => CSPhase,
+            "c_p_phase_residual" => CPPhaseResidual,
+            "c_s_phase_residual" => CSPhaseResidual,
             _ => return None,
         })
+    }
+
+    /// True for the responses measured by phase at the source frequency.
+    pub fn needs_phase(self) -> bool {
+        use ResponseName::*;
+        matches!(
+            self,
+            PsPhaseRatioResidual
+                | PsPhaseRatio
+                | CPPhase
+                | CSPhase
+                | CPPhaseResidual
+                | CSPhaseResidual
+        )
     }
 }
 
@@ -114,9 +151,30 @@ pub fn count(names: &[ResponseName], counts: (usize, usize)) -> usize {
         .sum()
 }
 
-/// Evaluate the responses in order. `Err` names the first pick or fit that is missing.
-pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec<f64>, String> {
+/// Evaluate the responses in order. `phase` is the phase measurement at the source frequency
+/// (needed only by the `*_phase*` names). `Err` names the first pick or fit that is missing.
+pub fn evaluate(
+    names: &[ResponseName],
+    a: &Analysis,
+    phase: Option<&FrequencyResult>,
+    t: &Targets,
+) -> Result<Vec<f64>, String> {
     let mut out = Vec::new();
+    let speed = |wave: Wave| -> Result<f64, String> {
+        let Some(fr) = phase else {
+            return Err("no phase measurement at the source frequency".into());
+        };
+        let m = if wave == Wave::P { &fr.p } else { &fr.s };
+        m.c_km_s.ok_or_else(|| {
+            format!(
+                "no {} phase velocity at {} MHz: {:?} ({} receivers with the window inside the record)",
+                wave.name(),
+                fr.f_mhz,
+                m.status,
+                m.receivers.len()
+            )
+        })
+    };
     let fit = |f: &super::FitOutcome, what: &str| -> Result<f64, String> {
         match f {
             super::FitOutcome::Fitted(v) => Ok(v.velocity_km_s),
@@ -176,7 +234,31 @@ pub fn evaluate(names: &[ResponseName], a: &Analysis, t: &Targets) -> Result<Vec
             }
             ResponseName::CPResidual => out.push((fit(&a.p, "P")? - t.c_p) / t.c_p),
             ResponseName::CSResidual => out.push((fit(&a.s, "S")? - t.c_s) / t.c_s),
+            ResponseName::PsPhaseRatioResidual => {
+                out.push((speed(Wave::P)? / speed(Wave::S)? - t.ratio) / t.ratio)
+            }
+            ResponseName::PsPhaseRatio => out.push(speed(Wave::P)? / speed(Wave::S)?),
+            ResponseName::CPPhase => out.push(speed(Wave::P)?),
+            ResponseName::CSPhase => out.push(speed(Wave::S)?),
+            ResponseName::CPPhaseResidual => out.push((speed(Wave::P)? - t.c_p) / t.c_p),
+            ResponseName::CSPhaseResidual => out.push((speed(Wave::S)? - t.c_s) / t.c_s),
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_listed_name_parses_and_phase_names_need_phase() {
+        let names: Vec<&str> = NAMES.split(", ").collect();
+        assert_eq!(names.len(), 19);
+        for n in &names {
+            let r = ResponseName::parse(n).unwrap_or_else(|| panic!("{n}"));
+            assert_eq!(r.needs_phase(), n.contains("phase"), "{n}");
+        }
+        assert_eq!(ResponseName::parse("ps_phase_ratios"), None);
+    }
 }

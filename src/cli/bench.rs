@@ -144,6 +144,7 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
         let values = crate::analysis::responses::evaluate(
             &[crate::analysis::responses::ResponseName::PsRatioResiduals],
             &an,
+            None,
             &Default::default(),
         )
         // Only the cost matters here; a missing pick gives zeros.

@@ -83,6 +83,15 @@ pub struct ConfigSource {
 }
 
 impl ConfigSource {
+    /// The name messages use for this source: the file, or `preset NAME`.
+    pub fn display_name(&self, default_preset: &str) -> String {
+        match (&self.config, &self.preset) {
+            (Some(path), _) => path.display().to_string(),
+            (None, Some(p)) => format!("preset {p}"),
+            (None, None) => format!("preset {default_preset}"),
+        }
+    }
+
     /// Read, override and validate. Defaults to the paper preset when neither is given.
     pub fn load(&self, default_preset: &str) -> Result<Setup> {
         let (text, name) = match (&self.config, &self.preset) {

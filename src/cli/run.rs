@@ -8,6 +8,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use super::{progress_allowed, ConfigSource, InputError, ThreadArgs};
+use crate::analysis::dispersion::phase_at_source_frequency;
 use crate::analysis::{analyze, AnalysisSettings};
 use crate::config::Setup;
 use crate::io::{self, write_atomic};
@@ -41,12 +42,13 @@ pub fn run(a: RunArgs) -> Result<()> {
         .into());
     }
     // Analysis settings are checked before the run so a typo costs nothing.
-    let analysis_settings = match setup.raw.analysis {
-        Some(_) => {
-            Some(AnalysisSettings::from_setup(&setup).map_err(|e| InputError(e.to_string()))?)
-        }
-        None => None,
-    };
+    let analysis_settings =
+        match setup.raw.analysis {
+            Some(_) => Some(AnalysisSettings::from_setup(&setup).map_err(|e| {
+                InputError(format!("{}: {e}", a.source.display_name("paper-table2")))
+            })?),
+            None => None,
+        };
     let out = simulate(&setup, a.quiet)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
@@ -54,6 +56,16 @@ pub fn run(a: RunArgs) -> Result<()> {
     if let Some(settings) = analysis_settings {
         let an = analyze(&setup, &out.traces, &settings)?;
         super::analyze::write_analysis_files(&a.out, &out.traces, &an, &settings, None)?;
+        // Phase velocities at the source frequency, when the layout allows them (a Ricker
+        // source and buried receivers on one ray): what the `*_phase*` Dakota responses use.
+        match phase_at_source_frequency(&setup, &out.traces, &settings.phase_windows()) {
+            Ok(ph) => {
+                let body = serde_json::to_string_pretty(&ph)? + "\n";
+                write_atomic(&a.out.join("phase.json"), body.as_bytes())?;
+            }
+            Err(e) if !a.quiet => eprintln!("note: no phase.json: {e}"),
+            Err(_) => {}
+        }
     }
     if !a.quiet {
         eprintln!(
