@@ -1,1 +1,1135 @@
-//! See the module list in [`super`].
+//! Paper Sec. 4 and the snapshots of Sec. 3.5: Fig. 9 (u_y at t = 4 µs, classical against
+//! micro-polar), Figs. 13–14 (the classical LSM against an FEM on the same nodes) and the
+//! FEM's own convergence on refinement.
+//!
+//! # The model (Sec. 4)
+//! The half-disc of Fig. 3 (R = 20 mm, free flat surface on top, the arc absorbing: a 4 mm
+//! sponge, as the `paper-table2` preset), Table 2's springs (Kn = 77.89 GPa·m, ξ = 0.2) at
+//! copper's cell density (8970 kg/m³, so m = 49.72 mg at d = 0.08 mm and 77.69 mg at
+//! d = 0.1 mm), Cundall damping ζ = 0.06, Δt = 10 ns, and the paper's Ricker (T = 0.5 µs,
+//! f = 2 MHz) with a delay t₀ = 0.5 µs so that it starts at rest (u(0) ≈ 2e-10·A0 instead of
+//! the formula's 0.33·A0, physics.md; the wavelet centre is at t_c = 0.75 µs). The receiver is
+//! the surface node 10 mm from the source. Both scales use the paper's d = 0.1 mm and R (the
+//! window below needs R); quick runs 7 µs instead of the paper's 10 µs.
+//!
+//! # The two rotation limits
+//! - "Classical" (the paper's I → ∞): I = 10⁸·I⁰ (I⁰ = m d²/8, Eq. 76), Ω_r = √(3 Ks d²/I)
+//!   ≈ 0.009 rad/µs, so over the 10 µs run θ stays frozen and c_S is the *frozen*
+//!   √(3(Kn + 3Ks)d²/8m).
+//! - Micro-polar: Table 2's identified I = 0.04 mg·mm² ≈ 1.006·I⁰ (kept as the ratio I/I⁰ at
+//!   other d). Its Ω_r ≈ 69 rad/µs (d = 0.1 mm) lies far above the source band (ω ≤ 25
+//!   rad/µs), so it is the *relaxed* limit, c_S = √(µ/ρ) — the same long-wave speeds as the
+//!   FEM with Eqs. 66–67.
+//!
+//! # The comparison window
+//! Reflections: the earliest wave that has touched the sponge (inner radius R − W) reaches
+//! the receiver at offset r after the path (R − W) + (R − W − r) at c_P, so the traces are
+//! compared on [0, t_on + (2(R − W) − r)/c_P] with the wavelet onset t_on = t_c − 1/f (the
+//! Ricker envelope is 5e-5 there). The P window ends where the fastest S could arrive,
+//! t_on + r/c_S,frozen.
+
+use std::fmt::Write as _;
+
+use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
+use crate::analysis::dispersion::{Branches, Wave};
+use crate::bloch::LatticeParams;
+use crate::config::{self, Setup};
+use crate::fem::{execute_fem, standing_wave_convergence, ConvergenceRow, FemModel, WaveMode};
+use crate::plot::{
+    Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker, RefLine, Series,
+};
+use crate::sim::run::{execute, RunOutput};
+use crate::theory::{rayleigh_speed, LatticeLongWave, RotationLimit};
+
+const STUDY_SNAP: &str = "Fig. 9 snapshots";
+const STUDY_FEM: &str = "Figs. 13-14 FEM cross-check";
+
+/// I/I⁰ of the "classical" (rotation frozen) LSM.
+pub const CLASSICAL_INERTIA_RATIO: f64 = 1e8;
+/// Table 2's identified inertia as a ratio: 0.04 mg·mm² / (49.72 mg · (0.08 mm)² / 8).
+pub const TABLE2_INERTIA_RATIO: f64 = 0.04 / (49.72 * 0.08 * 0.08 / 8.0);
+/// Snapshot time (µs), Sec. 3.5 and Sec. 4.
+pub const SNAPSHOT_US: f64 = 4.0;
+/// Receiver offset along the surface (mm), Fig. 14.
+pub const RECEIVER_MM: f64 = 10.0;
+/// Source delay t₀ (µs) for a clean onset.
+const SOURCE_DELAY_US: f64 = 0.5;
+
+/// The Sec. 4 model at a scale.
+#[derive(Debug, Clone, Copy)]
+struct Sec4 {
+    /// Spacing (mm), radius (mm), sponge width (mm), run length (µs).
+    d: f64,
+    radius: f64,
+    sponge: f64,
+    duration: f64,
+}
+
+impl Sec4 {
+    fn at(scale: Scale) -> Sec4 {
+        Sec4 {
+            // d = 0.2 mm (kd_S = 1.18 at 2 MHz) disperses the surface waves so much that the
+            // S/Rayleigh delay can no longer be read off by cross-correlation, so the quick
+            // scale keeps the paper's d and only stops shortly after the window.
+            d: 0.1,
+            radius: 20.0,
+            sponge: 4.0,
+            duration: match scale {
+                Scale::Quick => 7.0,
+                Scale::Full => 10.0,
+            },
+        }
+    }
+
+    fn setup(&self, inertia_ratio: f64, study: &str) -> Result<Setup, ReproduceError> {
+        let text = config::preset_text("paper-table2").map_err(|e| err(study, e))?;
+        let ov = vec![
+            format!("lattice.spacing={:?}", self.d),
+            format!("lattice.radius={:?}", self.radius),
+            "lattice.density=8970.0".to_string(),
+            format!("lattice.inertia_ratio={inertia_ratio:?}"),
+            "boundary.edge=\"absorbing\"".to_string(),
+            format!("boundary.sponge_width={:?}", self.sponge),
+            "damping.zeta=0.06".to_string(),
+            "time.dt=0.01".to_string(),
+            format!("time.duration={:?}", self.duration),
+            "time.sample_interval=0.01".to_string(),
+            format!("source.delay={SOURCE_DELAY_US:?}"),
+            format!("receivers.surface={{ start = {RECEIVER_MM:?}, stop = {RECEIVER_MM:?}, step = 1.0 }}"),
+            format!("output.snapshots=[{SNAPSHOT_US:?}]"),
+            "output.energy_samples=0".to_string(),
+        ];
+        config::load(text, "preset paper-table2 (Sec. 4)", &ov).map_err(|e| err(study, e))
+    }
+}
+
+fn err(study: &str, e: impl std::fmt::Display) -> ReproduceError {
+    ReproduceError::Study {
+        study: study.to_string(),
+        message: e.to_string(),
+    }
+}
+
+fn run_lsm(setup: &Setup, study: &str) -> Result<RunOutput, ReproduceError> {
+    execute(setup, |_, _| {}).map_err(|e| err(study, e))
+}
+
+fn run_fem(setup: &Setup, study: &str) -> Result<RunOutput, ReproduceError> {
+    execute_fem(setup, |_, _| {}).map_err(|e| err(study, e))
+}
+
+/// Long-wave speeds (c_P, c_S relaxed, c_S frozen) in km/s.
+fn speeds(p: &LatticeParams) -> (f64, f64, f64) {
+    match LatticeLongWave::new(p.kn, p.ks, p.mass, p.d, p.inertia) {
+        Ok(lw) => (
+            lw.cp(),
+            lw.cs(RotationLimit::Relaxed),
+            lw.cs(RotationLimit::Frozen),
+        ),
+        Err(_) => (f64::NAN, f64::NAN, f64::NAN),
+    }
+}
+
+/// Wavelet centre t_c (µs) and frequency f (MHz) of the setup's source.
+fn source_timing(setup: &Setup) -> (f64, f64) {
+    let s = &setup.raw.source;
+    (0.5 * s.period + s.delay, s.frequency)
+}
+
+/// The u_y snapshot of a run as a field panel (coordinates in mm).
+fn field_panel(
+    setup: &Setup,
+    out: &RunOutput,
+    title: &str,
+    limit: f64,
+    study: &str,
+) -> Result<FieldImage, ReproduceError> {
+    let snap = out
+        .snapshots
+        .first()
+        .ok_or_else(|| err(study, "the run recorded no snapshot"))?;
+    let lat = &setup.lattice;
+    let (x, y): (Vec<f64>, Vec<f64>) = lat.nodes.iter().map(|&p| lat.position(p)).unzip();
+    Ok(FieldImage::new(title, "u_y (mm)", x, y, snap.uy.clone()).limit(limit))
+}
+
+/// Colour limit shared by panels: the 99th percentile of |u_y| over the nodes at least 1.5 mm
+/// from the source (the prescribed source node and the surface wave near it would otherwise
+/// wash out the body waves).
+fn colour_limit(setup: &Setup, outs: &[&RunOutput]) -> f64 {
+    let lat = &setup.lattice;
+    let mut vals = Vec::new();
+    for o in outs {
+        if let Some(s) = o.snapshots.first() {
+            for (k, &p) in lat.nodes.iter().enumerate() {
+                let (x, y) = lat.position(p);
+                if x.hypot(y) > 1.5 {
+                    vals.push(s.uy[k].abs());
+                }
+            }
+        }
+    }
+    vals.sort_by(f64::total_cmp);
+    let lim = vals.get(vals.len() * 99 / 100).copied().unwrap_or(0.0);
+    if lim > 0.0 {
+        lim
+    } else {
+        1e-6
+    }
+}
+
+/// `fmt` helper: fixed decimals.
+fn f(v: f64, n: usize) -> String {
+    format!("{v:.n$}")
+}
+
+/// Fig. 9: u_y at t = 4 µs for the classical (I = 10⁸ I⁰, rotation frozen) and the micro-polar
+/// (Table 2's I ≈ I⁰) LSM on the Sec. 4 model.
+pub fn snapshots(scale: Scale) -> Result<StudyOutput, ReproduceError> {
+    let st = STUDY_SNAP;
+    let case = Sec4::at(scale);
+    let classical = case.setup(CLASSICAL_INERTIA_RATIO, st)?;
+    let polar = case.setup(TABLE2_INERTIA_RATIO, st)?;
+    let (oc, op) = (run_lsm(&classical, st)?, run_lsm(&polar, st)?);
+    let limit = colour_limit(&classical, &[&oc, &op]);
+    let (cp, csr, csf) = speeds(&polar.params);
+    let (tc, _) = source_timing(&polar);
+    let t = SNAPSHOT_US - tc;
+    let fig = Figure::new(format!(
+        "Fig. 9 Vertical displacement u_y at t = {SNAPSHOT_US} µs (d = {} mm, ζ = 0.06): classical against micro-polar LSM",
+        case.d
+    ))
+    .panel(field_panel(
+        &classical,
+        &oc,
+        &format!("(a) classical, I = 1e8·I⁰ (c_P/c_S = {})", f(cp / csf, 3)),
+        limit,
+        st,
+    )?)
+    .panel(field_panel(
+        &polar,
+        &op,
+        &format!(
+            "(b) micro-polar, I = {}·I⁰ (c_P/c_S = {})",
+            f(TABLE2_INERTIA_RATIO, 3),
+            f(cp / csr, 3)
+        ),
+        limit,
+        st,
+    )?);
+    let lat = &classical.lattice;
+    let mut csv = String::from("x_mm,y_mm,uy_classical_mm,uy_micropolar_mm\n");
+    if let (Some(a), Some(b)) = (oc.snapshots.first(), op.snapshots.first()) {
+        for (k, &p) in lat.nodes.iter().enumerate() {
+            let (x, y) = lat.position(p);
+            let _ = writeln!(csv, "{x:?},{y:?},{:?},{:?}", a.uy[k], b.uy[k]);
+        }
+    }
+    let omega_r = polar.params.omega_r();
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "## Fig. 9 Wavefield snapshots at t = {SNAPSHOT_US} µs: classical against micro-polar\n"
+    );
+    let _ = writeln!(md, "![Fig. 9](fig09_snapshots.png)\n");
+    let _ = writeln!(
+        md,
+        "Setup: the Sec. 4 model (half-disc R = {} mm, d = {} mm, {} nodes, Table 2 springs at copper's cell density, \
+         ζ = 0.06, Δt = 10 ns, 4 mm absorbing sponge on the arc), the paper's Ricker (T = 0.5 µs, f = 2 MHz) delayed by \
+         t₀ = {SOURCE_DELAY_US} µs for a clean onset (centre t_c = {tc} µs). Colour scale ±{:.3e} mm (99th percentile of |u_y| \
+         beyond 1.5 mm of the source; larger values saturate).\n",
+        case.radius,
+        case.d,
+        lat.node_count(),
+        limit
+    );
+    let _ = writeln!(
+        md,
+        "- (a) *classical*, the paper's I → ∞: I = 10⁸·I⁰ (Ω_r = {:.4} rad/µs, a period far beyond the run), so θ stays \
+         frozen: c_P = {} km/s, frozen c_S = {} km/s, c_P/c_S = {}.\n\
+         - (b) *micro-polar*, Table 2's identified I = 0.04 mg·mm² = {}·I⁰: Ω_r = {} rad/µs lies far above the source band \
+         (ω ≈ 12.6 rad/µs), so the rotation is relaxed: c_S = {} km/s, c_P/c_S = {}.\n",
+        classical.params.omega_r(),
+        f(cp, 3),
+        f(csf, 3),
+        f(cp / csf, 3),
+        f(TABLE2_INERTIA_RATIO, 4),
+        f(omega_r, 1),
+        f(csr, 3),
+        f(cp / csr, 3)
+    );
+    let _ = writeln!(
+        md,
+        "Expected front radii {} µs after the wavelet centre: P {} mm in both; S {} mm (a) and {} mm (b). \
+         The paper reads 1.63 off (a) and 1.93 off (b). Here the order is the other way round and neither reaches \
+         √3: freezing the rotation *stiffens* S (factor √((1+3ξ)/(1+ξ)) = {}), so the I → ∞ model has the *lower* \
+         ratio, and the Table 2 inertia is in the relaxed regime, whose ratio is Eq. 71's {}. A ratio above √3 needs \
+         a source band close to Ω_r (physics.md); this Ricker is not.\n",
+        f(t, 2),
+        f(cp * t, 1),
+        f(csf * t, 1),
+        f(csr * t, 1),
+        f(csf / csr, 3),
+        f(cp / csr, 3)
+    );
+    let rows = vec![
+        ReportRow {
+            id: "fig09_ratio_classical".into(),
+            quantity: "c_P/c_S of the Fig. 9 classical model (I = 1e8·I⁰, long-wave, rotation frozen)".into(),
+            paper: "1.63".into(),
+            paper_value: Some(1.63),
+            ours: cp / csf,
+            unit: String::new(),
+            tolerance: 1e-9,
+            cause: format!(
+                "The paper's 1.63 is the relaxed ratio √((3+ξ)/(1+ξ)) of Eq. 71; with I → ∞ the rotation is frozen and \
+                 c_S rises by √((1+3ξ)/(1+ξ)) = {}, giving √((3+ξ)/(1+3ξ)) = {} (physics.md).",
+                f(csf / csr, 4),
+                f(cp / csf, 4)
+            ),
+        },
+        ReportRow {
+            id: "fig09_ratio_micropolar".into(),
+            quantity: "c_P/c_S of the Fig. 9 micro-polar model (Table 2 I ≈ I⁰, long-wave)".into(),
+            paper: "1.93".into(),
+            paper_value: Some(1.93),
+            ours: cp / csr,
+            unit: String::new(),
+            tolerance: 1e-9,
+            cause: format!(
+                "Table 2's I puts Ω_r = {} rad/µs far above the 2 MHz band (12.6 rad/µs), the relaxed limit: \
+                 c_P/c_S = √((3+ξ)/(1+ξ)) = {} ≤ √3. Above √3 only near the rotational resonance.",
+                f(omega_r, 1),
+                f(cp / csr, 4)
+            ),
+        },
+    ];
+    Ok(StudyOutput {
+        tables: vec![Table {
+            name: "fig09_snapshots".into(),
+            csv,
+        }],
+        figures: vec![NamedFigure {
+            name: "fig09_snapshots".into(),
+            figure: fig,
+            width: 1400,
+            height: 520,
+        }],
+        rows,
+        markdown: md,
+    })
+}
+
+/// Normalised L2 difference ‖a − b‖/‖b‖ over the samples with t in [t0, t1].
+pub fn normalised_l2(times: &[f64], a: &[f64], b: &[f64], t0: f64, t1: f64) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for ((t, x), y) in times.iter().zip(a).zip(b) {
+        if *t >= t0 && *t <= t1 {
+            num += (x - y) * (x - y);
+            den += y * y;
+        }
+    }
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        f64::NAN
+    }
+}
+
+/// First time (µs) at which |u| reaches `level`, linearly interpolated between samples.
+pub fn onset_time(times: &[f64], u: &[f64], level: f64) -> Option<f64> {
+    let k = u.iter().position(|v| v.abs() >= level)?;
+    if k == 0 {
+        return times.first().copied();
+    }
+    let (a, b) = (u[k - 1].abs(), u[k].abs());
+    let w = if b > a { (level - a) / (b - a) } else { 1.0 };
+    Some(times[k - 1] + w * (times[k] - times[k - 1]))
+}
+
+/// Delay D (µs) that maximises Σ a(t)·b(t + D) over the samples of [t0, t1] of `a` (|D| ≤
+/// `max_lag`), refined by the vertex of the parabola through the three best lags: b(t) ≈
+/// a(t − D).
+pub fn xcorr_delay(
+    times: &[f64],
+    a: &[f64],
+    b: &[f64],
+    t0: f64,
+    t1: f64,
+    max_lag: f64,
+) -> Option<f64> {
+    let dt = times.get(1)? - times.first()?;
+    let lags = (max_lag / dt).round() as isize;
+    let idx: Vec<usize> = (0..times.len())
+        .filter(|&n| times[n] >= t0 && times[n] <= t1)
+        .collect();
+    let r = |tau: isize| -> f64 {
+        idx.iter()
+            .filter_map(|&n| {
+                let m = n as isize + tau;
+                (m >= 0 && (m as usize) < b.len()).then(|| a[n] * b[m as usize])
+            })
+            .sum()
+    };
+    let vals: Vec<f64> = (-lags..=lags).map(r).collect();
+    let (best, _) = vals
+        .iter()
+        .enumerate()
+        .fold((0usize, f64::NEG_INFINITY), |acc, (i, &v)| {
+            if v > acc.1 {
+                (i, v)
+            } else {
+                acc
+            }
+        });
+    if best == 0 || best + 1 == vals.len() {
+        return None;
+    }
+    let (rm, r0, rp) = (vals[best - 1], vals[best], vals[best + 1]);
+    let den = rm - 2.0 * r0 + rp;
+    let delta = if den != 0.0 {
+        0.5 * (rm - rp) / den
+    } else {
+        0.0
+    };
+    Some(((best as isize - lags) as f64 + delta) * dt)
+}
+
+/// The comparison windows of a setup (µs): (t_on, end of the P window, end before reflections).
+fn windows(case: &Sec4, setup: &Setup) -> (f64, f64, f64) {
+    let (cp, _, csf) = speeds(&setup.params);
+    let (tc, freq) = source_timing(setup);
+    let t_on = tc - 1.0 / freq;
+    let r = RECEIVER_MM;
+    let path = 2.0 * (case.radius - case.sponge) - r;
+    (t_on, t_on + r / csf, t_on + path / cp)
+}
+
+/// Bloch P phase speeds (km/s) at angular frequency ω (rad/µs) along the surface (0°, a
+/// bond) of the lattice and of the FEM's interior stencil.
+fn p_speeds_at(params: &LatticeParams, fem: &FemModel, omega: f64) -> (f64, f64) {
+    let lsm = Branches::new(*params, 0.0)
+        .k_of(Wave::P, omega)
+        .map_or(f64::NAN, |k| omega / k);
+    // The FEM's P branch along a bond rises monotonically to the zone edge K = 4π/(3d).
+    let (mut a, mut b) = (0.0, 4.0 * std::f64::consts::PI / (3.0 * params.d));
+    if fem.bloch_frequencies(b, 0.0)[1] < omega {
+        return (lsm, f64::NAN);
+    }
+    for _ in 0..100 {
+        let m = 0.5 * (a + b);
+        if fem.bloch_frequencies(m, 0.0)[1] < omega {
+            a = m;
+        } else {
+            b = m;
+        }
+    }
+    (lsm, omega / (0.5 * (a + b)))
+}
+
+/// The box side (mm) of the standing-wave convergence study and its mesh columns.
+fn convergence_levels(scale: Scale) -> (f64, Vec<usize>) {
+    match scale {
+        Scale::Quick => (0.4, vec![8, 16, 32, 64]),
+        Scale::Full => (0.4, vec![8, 16, 32, 64, 128]),
+    }
+}
+
+/// What [`fem_comparison`] measured, for the tests and the report.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FemNumbers {
+    /// Windows (µs): wavelet onset, end of the P window, end before reflections.
+    pub t_on: f64,
+    pub t_p_end: f64,
+    pub t_end: f64,
+    /// ‖LSM − FEM‖/‖FEM‖ of the 10 mm u_y trace: classical LSM over the P window and the
+    /// whole pre-reflection window; relaxed (Table 2) LSM over the same two windows.
+    pub l2_classical_p: f64,
+    pub l2_classical_all: f64,
+    pub l2_relaxed_p: f64,
+    pub l2_relaxed_all: f64,
+    /// The physics tolerance on the P-window difference (see the markdown).
+    pub tol_p: f64,
+    /// P onset (|u_y| first reaches 1 % of the FEM's P-window peak), µs: FEM, classical LSM,
+    /// and the tolerance on their difference.
+    pub onset_fem: f64,
+    pub onset_classical: f64,
+    pub tol_onset: f64,
+    /// Delay of the FEM's S/Rayleigh part behind the classical LSM's (cross-correlation over
+    /// [t_p_end, t_end], µs) and the continuum prediction r(1/c_R,relaxed − 1/c_R,frozen).
+    pub delay_r: f64,
+    pub delay_r_theory: f64,
+    /// Convergence rows of the standing P and S waves.
+    pub conv_p: Vec<ConvergenceRow>,
+    pub conv_s: Vec<ConvergenceRow>,
+}
+
+/// Figs. 13–14 and the FEM convergence, with the numbers as data.
+pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceError> {
+    let st = STUDY_FEM;
+    let case = Sec4::at(scale);
+    let classical = case.setup(CLASSICAL_INERTIA_RATIO, st)?;
+    let relaxed = case.setup(TABLE2_INERTIA_RATIO, st)?;
+    let oc = run_lsm(&classical, st)?;
+    let or = run_lsm(&relaxed, st)?;
+    let of = run_fem(&classical, st)?;
+    let times = oc.traces.times.clone();
+    if of.traces.times != times || or.traces.times != times {
+        return Err(err(
+            st,
+            "the LSM and FEM traces have different sample times",
+        ));
+    }
+    let (uc, ur, uf) = (
+        oc.traces.component(0, 1),
+        or.traces.component(0, 1),
+        of.traces.component(0, 1),
+    );
+    let (t_on, t_p_end, t_end) = windows(&case, &classical);
+    let l2_classical_p = normalised_l2(&times, &uc, &uf, 0.0, t_p_end);
+    let l2_classical_all = normalised_l2(&times, &uc, &uf, 0.0, t_end);
+    let l2_relaxed_p = normalised_l2(&times, &ur, &uf, 0.0, t_p_end);
+    let l2_relaxed_all = normalised_l2(&times, &ur, &uf, 0.0, t_end);
+
+    let p = classical.params;
+    let (cp, csr, csf) = speeds(&p);
+    let cr_relaxed = rayleigh_speed(cp, csr).unwrap_or(f64::NAN);
+    let cr_frozen = rayleigh_speed(cp, csf).unwrap_or(f64::NAN);
+    let (_, freq) = source_timing(&classical);
+    let omega = 2.0 * std::f64::consts::PI * freq;
+    let fem_model = FemModel::new(classical.lattice.clone(), &p).map_err(|e| err(st, e))?;
+    let (cp_lsm_f, cp_fem_f) = p_speeds_at(&p, &fem_model, omega);
+    let kd_p = omega / cp * p.d;
+    // Tolerance on the P window: the phase mismatch k r |Δc/c| accumulated by the two
+    // discretisations' Bloch P speeds at the centre frequency, plus the O(kd) difference of
+    // their free-surface boundary layers (the receiver is a surface node: the LSM's surface
+    // node carries m and full bonds, the FEM's m/2 and half-stiff edges).
+    let dphase = omega / cp * RECEIVER_MM * (cp_lsm_f / cp_fem_f - 1.0).abs();
+    let tol_p = dphase + kd_p;
+    // P onset: one absolute level for all traces, 1 % of the FEM's P-window peak.
+    let p_peak = times
+        .iter()
+        .zip(&uf)
+        .filter(|(t, _)| **t <= t_p_end)
+        .fold(0.0f64, |m, (_, v)| m.max(v.abs()));
+    let level = 0.01 * p_peak;
+    let onset_fem = onset_time(&times, &uf, level).unwrap_or(f64::NAN);
+    let onset_classical = onset_time(&times, &uc, level).unwrap_or(f64::NAN);
+    let sample = classical.dt * classical.sample_every as f64;
+    let tol_onset = sample + RECEIVER_MM * (1.0 / cp_lsm_f - 1.0 / cp_fem_f).abs();
+    let delay_r = xcorr_delay(&times, &uc, &uf, t_p_end, t_end, 1.0).unwrap_or(f64::NAN);
+    let delay_r_theory = RECEIVER_MM * (1.0 / cr_relaxed - 1.0 / cr_frozen);
+
+    // FEM convergence.
+    let (d0, cols) = convergence_levels(scale);
+    let conv_params = LatticeParams {
+        d: d0,
+        mass: p.mass * (d0 / p.d).powi(2),
+        ..p
+    };
+    let conv_p =
+        standing_wave_convergence(&conv_params, WaveMode::P, &cols).map_err(|e| err(st, e))?;
+    let conv_s =
+        standing_wave_convergence(&conv_params, WaveMode::S, &cols).map_err(|e| err(st, e))?;
+
+    let numbers = FemNumbers {
+        t_on,
+        t_p_end,
+        t_end,
+        l2_classical_p,
+        l2_classical_all,
+        l2_relaxed_p,
+        l2_relaxed_all,
+        tol_p,
+        onset_fem,
+        onset_classical,
+        tol_onset,
+        delay_r,
+        delay_r_theory,
+        conv_p: conv_p.clone(),
+        conv_s: conv_s.clone(),
+    };
+
+    // Fig. 13.
+    let limit = colour_limit(&classical, &[&oc, &or, &of]);
+    let fig13 = Figure::new(format!(
+        "Fig. 13 Vertical displacement u_y at t = {SNAPSHOT_US} µs on the same nodes (d = {} mm): FEM against LSM",
+        case.d
+    ))
+    .panel(field_panel(&classical, &of, "(a) FEM (P1, lumped mass, Eqs. 66-67)", limit, st)?)
+    .panel(field_panel(&classical, &oc, "(b) classical LSM, I = 1e8·I⁰", limit, st)?)
+    .panel(field_panel(&relaxed, &or, "(c) LSM, Table 2 I (relaxed)", limit, st)?);
+    let lat = &classical.lattice;
+    let mut csv13 = String::from("x_mm,y_mm,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm\n");
+    if let (Some(a), Some(b), Some(c)) = (
+        of.snapshots.first(),
+        oc.snapshots.first(),
+        or.snapshots.first(),
+    ) {
+        for (k, &q) in lat.nodes.iter().enumerate() {
+            let (x, y) = lat.position(q);
+            let _ = writeln!(
+                csv13,
+                "{x:?},{y:?},{:?},{:?},{:?}",
+                a.uy[k], b.uy[k], c.uy[k]
+            );
+        }
+    }
+
+    // Fig. 14.
+    let r = RECEIVER_MM;
+    let marks = |lp: LinePlot, cs: f64, cr: f64| {
+        lp.ref_line(RefLine::vertical(t_on + r / cp).label("P"))
+            .ref_line(RefLine::vertical(t_on + r / cs).label("S"))
+            .ref_line(RefLine::vertical(t_on + r / cr).label("R"))
+            .ref_line(RefLine::vertical(t_end).label("reflections"))
+    };
+    let series = |name: &str, u: &[f64]| {
+        Series::from_xy(name, &times, &u.iter().map(|v| v * 1e3).collect::<Vec<_>>())
+    };
+    let fem_s = series("FEM", &uf)?;
+    let ya = Axis::linear("u_y (µm)");
+    let xa = Axis::linear("Time (µs)").range(0.0, case.duration);
+    let panel_a = marks(
+        LinePlot::new(
+            format!("(a) FEM against classical LSM (I = 1e8·I⁰): L2 = {} (P window), {} (before reflections)", f(l2_classical_p, 3), f(l2_classical_all, 3)),
+            xa.clone(),
+            ya.clone(),
+        )
+        .series(fem_s.clone())
+        .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
+        .legend(LegendPosition::LowerRight),
+        csf,
+        cr_frozen,
+    );
+    let panel_b = marks(
+        LinePlot::new(
+            format!("(b) FEM against relaxed LSM (Table 2 I): L2 = {} (P window), {} (before reflections)", f(l2_relaxed_p, 3), f(l2_relaxed_all, 3)),
+            xa,
+            ya,
+        )
+        .series(fem_s)
+        .series(series("LSM, Table 2 I", &ur)?.line(LineStyle::Dashed))
+        .legend(LegendPosition::LowerRight),
+        csr,
+        cr_relaxed,
+    );
+    let zoom = |u: &[f64]| -> Vec<(f64, f64)> {
+        times
+            .iter()
+            .zip(u)
+            .filter(|(t, _)| **t >= t_on + r / cp - 0.4 && **t <= t_p_end)
+            .map(|(t, v)| (*t, v * 1e3))
+            .collect()
+    };
+    let panel_c = LinePlot::new(
+        format!(
+            "(c) the P window: onsets agree (FEM {} µs, classical LSM {} µs); the surface P amplitude follows c_S",
+            f(onset_fem, 3),
+            f(onset_classical, 3)
+        ),
+        Axis::linear("Time (µs)"),
+        Axis::linear("u_y (µm)"),
+    )
+    .series(Series::new("FEM", zoom(&uf)))
+    .series(Series::new("classical LSM", zoom(&uc)).line(LineStyle::Dashed))
+    .series(Series::new("LSM, Table 2 I", zoom(&ur)).line(LineStyle::Dotted))
+    .ref_line(RefLine::vertical(t_on + r / cp).label("P"))
+    .legend(LegendPosition::LowerLeft);
+    let fig14 = Figure::new(format!(
+        "Fig. 14 Vertical displacement at the surface receiver {r} mm from the source: FEM against LSM (d = {} mm)",
+        case.d
+    ))
+    .rows(3)
+    .panel(panel_a)
+    .panel(panel_b)
+    .panel(panel_c);
+    let mut csv14 = String::from("time_us,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm\n");
+    for (k, t) in times.iter().enumerate() {
+        let _ = writeln!(csv14, "{t:?},{:?},{:?},{:?}", uf[k], uc[k], ur[k]);
+    }
+
+    // Convergence figure and table.
+    let pts = |rows: &[ConvergenceRow]| rows.iter().map(|r| (r.h, r.error)).collect::<Vec<_>>();
+    let finest = conv_p.last().map(|r| (r.h, r.error)).unwrap_or((1.0, 1.0));
+    let coarsest_h = conv_p.first().map_or(1.0, |r| r.h);
+    let slope2 = vec![
+        (coarsest_h, finest.1 * (coarsest_h / finest.0).powi(2)),
+        finest,
+    ];
+    let rate = |rows: &[ConvergenceRow]| rows.last().and_then(|r| r.rate).unwrap_or(f64::NAN);
+    let (rate_p, rate_s) = (rate(&conv_p), rate(&conv_s));
+    let fig_conv = Figure::new("FEM convergence on refinement: standing plane waves in a periodic box (P1, lumped mass, leapfrog)")
+        .panel(
+            LinePlot::new(
+                format!("max nodal error after 2¼ periods; observed rates P {}, S {}", f(rate_p, 3), f(rate_s, 3)),
+                Axis::log10("Mesh spacing h (mm)"),
+                Axis::log10("Error max|u − u_exact|/A"),
+            )
+            .series(Series::new("P wave", pts(&conv_p)).marker(Marker::Circle))
+            .series(Series::new("S wave", pts(&conv_s)).marker(Marker::Square))
+            .series(Series::new("slope 2", slope2).line(LineStyle::Dotted))
+            .legend(LegendPosition::LowerRight),
+        );
+    let mut csv_conv = String::from("wave,columns,h_mm,dt_us,steps,error,rate\n");
+    for (w, rows) in [("P", &conv_p), ("S", &conv_s)] {
+        for r in rows.iter() {
+            let _ = writeln!(
+                csv_conv,
+                "{w},{},{:?},{:?},{},{:?},{}",
+                r.columns,
+                r.h,
+                r.dt,
+                r.steps,
+                r.error,
+                r.rate.map(|v| format!("{v:?}")).unwrap_or_default()
+            );
+        }
+    }
+
+    // Markdown.
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "## Figs. 13 and 14 The classical LSM against an FEM on the same nodes\n"
+    );
+    let _ = writeln!(
+        md,
+        "![Fig. 13](fig13_fem_snapshot.png)\n\n![Fig. 14](fig14_fem_trace.png)\n"
+    );
+    let _ = writeln!(
+        md,
+        "Setup: the Sec. 4 model of Fig. 9 (d = {} mm, {} nodes, ζ = 0.06 in both codes, Δt = 10 ns, clean-onset Ricker). \
+         The FEM is the explicit linear-triangle solver on exactly the lattice's nodes and triangles, with lumped mass, \
+         λ = √3(Kn − Ks)/4 and µ = √3(Kn + Ks)/4 (Eqs. 66–67), the same Cundall damping, sponge and source. \
+         The paper used Nastran on the same nodes.\n",
+        case.d,
+        lat.node_count()
+    );
+    let _ = writeln!(
+        md,
+        "Speeds (km/s): c_P = {} in all three; c_S = {} (FEM, √(µ/ρ), and the relaxed LSM) against {} (frozen, the \
+         classical LSM), a factor {}; Rayleigh {} against {}. So P must agree and S/Rayleigh must not: the FEM with \
+         Eqs. 66–67 is the *relaxed* continuum, whereas the paper's \"classical\" I → ∞ lattice is the frozen one.\n",
+        f(cp, 3),
+        f(csr, 3),
+        f(csf, 3),
+        f(csf / csr, 3),
+        f(cr_relaxed, 3),
+        f(cr_frozen, 3)
+    );
+    let _ = writeln!(
+        md,
+        "Windows at the {r} mm receiver: onset t_on = t_c − 1/f = {} µs; P window [0, t_on + r/c_S,frozen] = [0, {}] µs \
+         (before the fastest S can arrive); before reflections [0, t_on + (2(R − W) − r)/c_P] = [0, {}] µs, the earliest \
+         P that has reached the sponge (R − W = {} mm). Normalised L2 ‖u_LSM − u_FEM‖/‖u_FEM‖ of u_y:\n",
+        f(t_on, 2),
+        f(t_p_end, 3),
+        f(t_end, 3),
+        case.radius - case.sponge
+    );
+    let _ = writeln!(md, "| LSM | P window | before reflections |\n|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| classical, I = 1e8·I⁰ (frozen) | {} | {} |",
+        f(l2_classical_p, 4),
+        f(l2_classical_all, 4)
+    );
+    let _ = writeln!(
+        md,
+        "| Table 2 I (relaxed) | {} | {} |\n",
+        f(l2_relaxed_p, 4),
+        f(l2_relaxed_all, 4)
+    );
+    let _ = writeln!(
+        md,
+        "What agrees and what must not:\n\n\
+         - **P arrival agrees.** The P onset (|u_y| first reaching 1 % of the FEM's P peak) is at {} µs in the FEM and \
+         {} µs in the classical LSM (difference {} µs; tolerance {} µs = one sample + r·|1/c_P,LSM − 1/c_P,FEM| from \
+         the Bloch P speeds along the surface at the centre frequency, {} and {} km/s).\n\
+         - **The surface P amplitude does not**, even in the P window (L2 = {}): the vertical motion of a P wave \
+         grazing a free surface is set by the free-surface conversion, which depends on c_P/c_S — {} (frozen, \
+         2-D Poisson's ratio {}) against {} (relaxed, ν = {}). The classical LSM's P pulse is about twice the FEM's \
+         (panel c).\n\
+         - **With the FEM's own long-wave speeds the P window agrees**: the relaxed (Table 2 I) LSM gives L2 = {} \
+         against a physics tolerance {} = k r|Δc/c| ({} rad, the Bloch P speed mismatch over {r} mm) + kd_P ({}, the \
+         O(kd) difference of the two free-surface boundary layers: the LSM's surface node has mass m and full bonds, \
+         the FEM's m/2 and half-stiff edges).\n\
+         - **S and Rayleigh must differ.** The classical LSM's S and Rayleigh pulses arrive early by the factor {}: \
+         the cross-correlation delay of the FEM's S/Rayleigh part ([{}, {}] µs) behind the classical LSM's is {} µs \
+         against the continuum r(1/c_R,relaxed − 1/c_R,frozen) = {} µs, hence the O(1) L2 = {} before reflections.\n\
+         - **The relaxed LSM's surface wave is slower than the FEM's** (L2 = {} before reflections): the lattice's own \
+         surface wave is dispersive, 10–18 % slower than bulk S over 0.5–4 MHz (physics.md) against the continuum's \
+         c_R/c_S = {}, and the Table 2 rotation softens S further (Ω_r = {} rad/µs at this d). The FEM's surface layer \
+         disperses differently. This is a property of the discretisations at kd_S = {}, not an error of either.\n",
+        f(onset_fem, 4),
+        f(onset_classical, 4),
+        f(onset_classical - onset_fem, 4),
+        f(tol_onset, 4),
+        f(cp_lsm_f, 4),
+        f(cp_fem_f, 4),
+        f(l2_classical_p, 3),
+        f(cp / csf, 3),
+        f(1.0 - 2.0 * (csf / cp).powi(2), 3),
+        f(cp / csr, 3),
+        f(1.0 - 2.0 * (csr / cp).powi(2), 3),
+        f(l2_relaxed_p, 3),
+        f(tol_p, 3),
+        f(dphase, 3),
+        f(kd_p, 3),
+        f(csf / csr, 3),
+        f(t_p_end, 2),
+        f(t_end, 2),
+        f(delay_r, 3),
+        f(delay_r_theory, 3),
+        f(l2_classical_all, 3),
+        f(l2_relaxed_all, 3),
+        f(cr_relaxed / csr, 3),
+        f(relaxed.params.omega_r(), 1),
+        f(omega / csr * p.d, 3)
+    );
+    let _ = writeln!(
+        md,
+        "### FEM convergence\n\n![FEM convergence](fem_convergence.png)\n"
+    );
+    let _ = writeln!(
+        md,
+        "A standing plane wave (one wavelength across a periodic box of side {} mm, 49° from the bonds) against the exact \
+         continuum solution after 2¼ periods, Δt ∝ h. Expected order 2 (P1 with lumped mass, leapfrog).\n",
+        d0 * cols[0] as f64
+    );
+    let _ = writeln!(
+        md,
+        "| wave | columns | h (mm) | error | rate |\n|---|---|---|---|---|"
+    );
+    for (w, rows) in [("P", &conv_p), ("S", &conv_s)] {
+        for r in rows.iter() {
+            let _ = writeln!(
+                md,
+                "| {w} | {} | {} | {:.3e} | {} |",
+                r.columns,
+                r.h,
+                r.error,
+                r.rate.map(|v| f(v, 3)).unwrap_or_else(|| "—".into())
+            );
+        }
+    }
+    md.push('\n');
+
+    let row =
+        |id: &str, quantity: &str, paper: &str, ours: f64, unit: &str, cause: String| ReportRow {
+            id: id.into(),
+            quantity: quantity.into(),
+            paper: paper.into(),
+            paper_value: None,
+            ours,
+            unit: unit.into(),
+            tolerance: 1e-9,
+            cause,
+        };
+    let rows = vec![
+        row(
+            "fem_trace_l2_p_window",
+            "Normalised L2 difference, classical LSM vs FEM, 10 mm u_y trace, P window",
+            "\"generally consistent ... minor departures in amplitude\" (Fig. 14, no number)",
+            l2_classical_p,
+            "",
+            format!(
+                "P window [0, {}] µs. The P arrival agrees (onsets {} and {} µs), but the surface P amplitude depends \
+                 on c_P/c_S ({} frozen against {} relaxed in the FEM), so the classical LSM's P is about twice the FEM's.",
+                f(t_p_end, 3),
+                f(onset_classical, 4),
+                f(onset_fem, 4),
+                f(cp / csf, 3),
+                f(cp / csr, 3)
+            ),
+        ),
+        row(
+            "fem_trace_l2_p_window_relaxed",
+            "Normalised L2 difference, relaxed LSM (Table 2 I) vs FEM, 10 mm u_y trace, P window",
+            "— (not in the paper)",
+            l2_relaxed_p,
+            "",
+            format!(
+                "Within the physics tolerance {} = Bloch P phase mismatch {} rad + surface boundary layer kd_P = {}.",
+                f(tol_p, 3),
+                f(dphase, 3),
+                f(kd_p, 3)
+            ),
+        ),
+        row(
+            "fem_p_onset_difference",
+            "P onset at 10 mm, classical LSM minus FEM",
+            "— (Fig. 14: the P arrivals coincide)",
+            onset_classical - onset_fem,
+            "µs",
+            format!(
+                "Tolerance {} µs (one sample + the Bloch P travel-time mismatch): both have c_P = √((λ+2µ)/ρ).",
+                f(tol_onset, 4)
+            ),
+        ),
+        row(
+            "fem_rayleigh_delay",
+            "Delay of the FEM's S/Rayleigh part behind the classical LSM's at 10 mm (cross-correlation)",
+            "— (Fig. 14 shows no such offset)",
+            delay_r,
+            "µs",
+            format!(
+                "Continuum prediction r(1/c_R,relaxed − 1/c_R,frozen) = {} µs (c_R = {} against {} km/s): the FEM with \
+                 Eqs. 66–67 is the relaxed medium, the I → ∞ lattice the frozen one.",
+                f(delay_r_theory, 3),
+                f(cr_relaxed, 3),
+                f(cr_frozen, 3)
+            ),
+        ),
+        row(
+            "fem_trace_l2_before_reflection",
+            "Normalised L2 difference, classical LSM vs FEM, 10 mm u_y trace, before edge reflections",
+            "\"generally consistent\" (Fig. 14, no number)",
+            l2_classical_all,
+            "",
+            format!(
+                "Window [0, {}] µs. The FEM (Eqs. 66–67) has the relaxed c_S = {} km/s, the I → ∞ LSM the frozen {} km/s \
+                 (×{}): the S and Rayleigh pulses are offset, so the difference is O(1) by physics, not by error.",
+                f(t_end, 3),
+                f(csr, 3),
+                f(csf, 3),
+                f(csf / csr, 3)
+            ),
+        ),
+        row(
+            "fem_trace_l2_relaxed_before_reflection",
+            "Normalised L2 difference, relaxed LSM (Table 2 I) vs FEM, 10 mm u_y trace, before edge reflections",
+            "— (not in the paper)",
+            l2_relaxed_all,
+            "",
+            format!(
+                "Same long-wave speeds as the FEM; the remainder is the two discretisations' dispersion and surface \
+                 layers at kd_P = {} (d = {} mm).",
+                f(kd_p, 3),
+                case.d
+            ),
+        ),
+        row(
+            "fem_convergence_rate_p",
+            "FEM observed convergence rate, standing P wave (finest pair)",
+            "— (expected 2 for P1 + lumped mass + leapfrog)",
+            rate_p,
+            "",
+            "Second order as expected; the rate is from the two finest meshes.".into(),
+        ),
+        row(
+            "fem_convergence_rate_s",
+            "FEM observed convergence rate, standing S wave (finest pair)",
+            "— (expected 2 for P1 + lumped mass + leapfrog)",
+            rate_s,
+            "",
+            "Second order as expected; the rate is from the two finest meshes.".into(),
+        ),
+    ];
+    let out = StudyOutput {
+        tables: vec![
+            Table {
+                name: "fig13_fem_snapshot".into(),
+                csv: csv13,
+            },
+            Table {
+                name: "fig14_fem_trace".into(),
+                csv: csv14,
+            },
+            Table {
+                name: "fem_convergence".into(),
+                csv: csv_conv,
+            },
+        ],
+        figures: vec![
+            NamedFigure {
+                name: "fig13_fem_snapshot".into(),
+                figure: fig13,
+                width: 1800,
+                height: 440,
+            },
+            NamedFigure {
+                name: "fig14_fem_trace".into(),
+                figure: fig14,
+                width: 1200,
+                height: 1300,
+            },
+            NamedFigure {
+                name: "fem_convergence".into(),
+                figure: fig_conv,
+                width: 1000,
+                height: 750,
+            },
+        ],
+        rows,
+        markdown: md,
+    };
+    Ok((out, numbers))
+}
+
+/// Figs. 13–14: the classical LSM (and the relaxed one) against the P1 FEM on the same nodes,
+/// and the FEM's convergence on refinement.
+pub fn fem_comparison(scale: Scale) -> Result<StudyOutput, ReproduceError> {
+    fem_numbers(scale).map(|(o, _)| o)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::Panel;
+
+    fn check_figures(out: &StudyOutput) {
+        for nf in &out.figures {
+            assert!(!nf.figure.panels.is_empty(), "{}", nf.name);
+            for p in &nf.figure.panels {
+                match p {
+                    Panel::Field(fi) => {
+                        assert!(fi.value.len() > 1000, "{}: {}", nf.name, fi.title);
+                        assert!(fi.value.iter().all(|v| v.is_finite()));
+                        assert!(
+                            fi.value.iter().any(|v| v.abs() > 1e-9),
+                            "{}: empty field",
+                            nf.name
+                        );
+                    }
+                    Panel::Line(lp) => {
+                        for s in &lp.series {
+                            assert!(s.points.len() >= 2, "{}: {}", nf.name, s.name);
+                        }
+                    }
+                }
+            }
+            let png = crate::plot::render_png(&nf.figure, nf.width, nf.height).unwrap();
+            assert!(
+                png.len() > 10_000 && png.len() < 300_000,
+                "{}: {} bytes",
+                nf.name,
+                png.len()
+            );
+        }
+        for t in &out.tables {
+            assert!(t.csv.lines().count() > 3, "{}", t.name);
+        }
+        for r in &out.rows {
+            assert!(r.ours.is_finite(), "{}", r.id);
+        }
+    }
+
+    /// The quick Sec. 4 cross-check: what must agree agrees, what must differ differs.
+    #[test]
+    fn quick_fem_cross_check_agrees_on_p_and_differs_on_s_as_the_physics_says() {
+        let (out, n) = fem_numbers(Scale::Quick).unwrap();
+        eprintln!("{n:#?}");
+        // Same long-wave speeds (relaxed LSM against FEM): the P window agrees within the
+        // physics tolerance.
+        assert!(n.l2_relaxed_p < n.tol_p, "{} ≥ {}", n.l2_relaxed_p, n.tol_p);
+        // The classical LSM's P arrives with the FEM's.
+        let d_on = n.onset_classical - n.onset_fem;
+        assert!(
+            d_on.abs() < n.tol_onset,
+            "onset difference {d_on} ≥ {}",
+            n.tol_onset
+        );
+        // Its S/Rayleigh part is early by the frozen/relaxed Rayleigh-speed difference, within
+        // a quarter period of the 2 MHz centre frequency.
+        assert!(
+            (n.delay_r - n.delay_r_theory).abs() < 0.125,
+            "delay {} against {}",
+            n.delay_r,
+            n.delay_r_theory
+        );
+        assert!(n.delay_r_theory > 0.4, "{}", n.delay_r_theory);
+        // ... so its whole-window difference is of order one.
+        assert!(n.l2_classical_all > 0.5);
+        assert!(n.t_on < n.t_p_end && n.t_p_end < n.t_end);
+        // The FEM converges at second order.
+        for rows in [&n.conv_p, &n.conv_s] {
+            let rate = rows.last().and_then(|r| r.rate).unwrap();
+            assert!((rate - 2.0).abs() < 0.05, "rate {rate}");
+        }
+        check_figures(&out);
+        assert!(out.markdown.contains("![Fig. 13](fig13_fem_snapshot.png)"));
+        assert!(out
+            .rows
+            .iter()
+            .any(|r| r.id == "fem_trace_l2_before_reflection"));
+    }
+
+    #[test]
+    fn quick_snapshots_show_both_limits() {
+        let out = snapshots(Scale::Quick).unwrap();
+        check_figures(&out);
+        let fig = &out.figures[0].figure;
+        assert_eq!(fig.panels.len(), 2);
+        let (Panel::Field(a), Panel::Field(b)) = (&fig.panels[0], &fig.panels[1]) else {
+            panic!("field panels expected")
+        };
+        assert_eq!(a.limit, b.limit);
+        // The two models differ only in I: the fields must differ (the S fronts move apart).
+        let diff: f64 = a
+            .value
+            .iter()
+            .zip(&b.value)
+            .map(|(x, y)| (x - y).abs())
+            .sum();
+        let norm: f64 = a.value.iter().map(|x| x.abs()).sum();
+        assert!(diff > 0.1 * norm, "{diff} vs {norm}");
+        // Rows: the frozen and relaxed long-wave ratios for ξ = 0.2.
+        let get = |id: &str| out.rows.iter().find(|r| r.id == id).unwrap().ours;
+        assert!((get("fig09_ratio_classical") - (3.2f64 / 1.6).sqrt()).abs() < 1e-9);
+        assert!((get("fig09_ratio_micropolar") - (3.2f64 / 1.2).sqrt()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn windows_and_metrics_behave() {
+        let t: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
+        let pulse =
+            |t0: f64| -> Vec<f64> { t.iter().map(|x| (-(x - t0).powi(2) / 0.02).exp()).collect() };
+        let (a, b) = (pulse(3.0), pulse(3.237));
+        let d = xcorr_delay(&t, &a, &b, 0.0, 9.99, 1.0).unwrap();
+        assert!((d - 0.237).abs() < 2e-3, "{d}");
+        assert!((normalised_l2(&t, &a, &a, 0.0, 10.0)).abs() < 1e-15);
+        let o = onset_time(&t, &a, 0.5).unwrap();
+        assert!((o - (3.0 - (0.02 * 2f64.ln()).sqrt())).abs() < 2e-3, "{o}");
+    }
+
+    /// Renders the quick figures to /tmp for looking at (`cargo test -- --ignored`).
+    #[test]
+    #[ignore]
+    fn render_quick_to_tmp() {
+        for out in [
+            snapshots(Scale::Quick).unwrap(),
+            fem_comparison(Scale::Quick).unwrap(),
+        ] {
+            for nf in &out.figures {
+                let png = crate::plot::render_png(&nf.figure, nf.width, nf.height).unwrap();
+                std::fs::write(format!("/tmp/{}.png", nf.name), &png).unwrap();
+            }
+            eprintln!("{}", out.markdown);
+        }
+    }
+
+    /// Full-scale numbers and figures to /tmp.
+    #[test]
+    #[ignore]
+    fn render_full_to_tmp() {
+        let t = std::time::Instant::now();
+        let s = snapshots(Scale::Full).unwrap();
+        eprintln!("snapshots full {:?}", t.elapsed());
+        let t = std::time::Instant::now();
+        let o = fem_comparison(Scale::Full).unwrap();
+        eprintln!("fem full {:?}", t.elapsed());
+        for out in [s, o] {
+            for nf in &out.figures {
+                let png = crate::plot::render_png(&nf.figure, nf.width, nf.height).unwrap();
+                eprintln!("{}: {} bytes", nf.name, png.len());
+                std::fs::write(format!("/tmp/full_{}.png", nf.name), &png).unwrap();
+            }
+            eprintln!("{}", out.markdown);
+            for r in &out.rows {
+                eprintln!("{} = {:?}", r.id, r.ours);
+            }
+        }
+    }
+}
