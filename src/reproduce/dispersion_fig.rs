@@ -23,7 +23,7 @@ use crate::analysis::dispersion::{
 };
 use crate::bloch::LatticeParams;
 use crate::config;
-use crate::plot::{Axis, Figure, LegendPosition, LinePlot, LineStyle, Marker, Series};
+use crate::plot::{Axis, Figure, LegendPosition, LinePlot, LineStyle, Marker, Series, PALETTE};
 use crate::signal::Eq32Fit;
 use crate::theory::CoupleStress;
 
@@ -193,10 +193,15 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
         x.clone(),
         Axis::linear("Angular frequency ω (rad/µs)"),
     )
-    .series(Series::new("Bloch (exact lattice)", bloch_p.clone()))
-    .series(Series::new("classical, c_P k", classical_p.clone()).line(LineStyle::Dashed))
+    .series(Series::new("Bloch (exact lattice)", bloch_p.clone()).color(PALETTE[0]))
+    .series(
+        Series::new("classical, c_P k", classical_p.clone())
+            .color(PALETTE[1])
+            .line(LineStyle::Dashed),
+    )
     .series(
         Series::new("simulated", pts(Wave::P))
+            .color(PALETTE[5])
             .line(LineStyle::None)
             .marker(Marker::Circle),
     )
@@ -206,19 +211,35 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
         x.clone(),
         Axis::linear("Angular frequency ω (rad/µs)"),
     )
-    .series(Series::new("Bloch (exact lattice)", bloch_s.clone()))
-    .series(Series::new("classical, relaxed c_S k", classical_s.clone()).line(LineStyle::Dashed))
-    .series(Series::new("frozen c_S k (I → ∞)", frozen_s.clone()).line(LineStyle::Dotted));
+    .series(Series::new("Bloch (exact lattice)", bloch_s.clone()).color(PALETTE[0]))
+    .series(
+        Series::new("classical, relaxed c_S k", classical_s.clone())
+            .color(PALETTE[1])
+            .line(LineStyle::Dashed),
+    )
+    .series(
+        Series::new("frozen c_S k (I → ∞)", frozen_s.clone())
+            .color(PALETTE[2])
+            .line(LineStyle::Dotted),
+    );
     if let Some(m) = &mcst_s {
-        pb =
-            pb.series(Series::new("MCST, paper's l = 71.32 µm", m.clone()).line(LineStyle::Dashed));
+        pb = pb.series(
+            Series::new("MCST, paper's l = 71.32 µm", m.clone())
+                .color(PALETTE[3])
+                .line(LineStyle::Dashed),
+        );
     }
     if let Some(c) = &fit_s {
-        pb = pb.series(Series::new(fit_label.clone(), c.clone()).line(LineStyle::Dotted));
+        pb = pb.series(
+            Series::new(fit_label.clone(), c.clone())
+                .color(PALETTE[4])
+                .line(LineStyle::Dotted),
+        );
     }
     pb = pb
         .series(
             Series::new("simulated", pts(Wave::S))
+                .color(PALETTE[5])
                 .line(LineStyle::None)
                 .marker(Marker::Circle),
         )
@@ -228,28 +249,44 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
         x.clone(),
         Axis::linear("c = ω/k (km/s)"),
     )
-    .series(Series::new("Bloch (exact lattice)", as_speed(bloch_p)))
-    .series(Series::new("classical c_P", as_speed(classical_p)).line(LineStyle::Dashed))
+    .series(Series::new("Bloch (exact lattice)", as_speed(bloch_p)).color(PALETTE[0]))
+    .series(
+        Series::new("classical c_P", as_speed(classical_p))
+            .color(PALETTE[1])
+            .line(LineStyle::Dashed),
+    )
     .series(
         Series::new("simulated", vel(Wave::P))
+            .color(PALETTE[5])
             .line(LineStyle::None)
             .marker(Marker::Circle),
     )
     .legend(LegendPosition::LowerLeft);
     let mut pd = LinePlot::new("(d) S phase velocity", x, Axis::linear("c = ω/k (km/s)"))
-        .series(Series::new("Bloch (exact lattice)", as_speed(bloch_s)))
+        .series(Series::new("Bloch (exact lattice)", as_speed(bloch_s)).color(PALETTE[0]))
         .series(
-            Series::new("classical, relaxed c_S", as_speed(classical_s)).line(LineStyle::Dashed),
+            Series::new("classical, relaxed c_S", as_speed(classical_s))
+                .color(PALETTE[1])
+                .line(LineStyle::Dashed),
         );
     if let Some(m) = mcst_s {
-        pd = pd.series(Series::new("MCST, l = 71.32 µm", as_speed(m)).line(LineStyle::Dashed));
+        pd = pd.series(
+            Series::new("MCST, l = 71.32 µm", as_speed(m))
+                .color(PALETTE[3])
+                .line(LineStyle::Dashed),
+        );
     }
     if let Some(c) = fit_s {
-        pd = pd.series(Series::new(fit_label.clone(), as_speed(c)).line(LineStyle::Dotted));
+        pd = pd.series(
+            Series::new(fit_label.clone(), as_speed(c))
+                .color(PALETTE[4])
+                .line(LineStyle::Dotted),
+        );
     }
     pd = pd
         .series(
             Series::new("simulated", vel(Wave::S))
+                .color(PALETTE[5])
                 .line(LineStyle::None)
                 .marker(Marker::Circle),
         )

@@ -651,12 +651,13 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
 
     // Convergence figure and table.
     let pts = |rows: &[ConvergenceRow]| rows.iter().map(|r| (r.h, r.error)).collect::<Vec<_>>();
-    let finest = conv_p.last().map(|r| (r.h, r.error)).unwrap_or((1.0, 1.0));
-    let coarsest_h = conv_p.first().map_or(1.0, |r| r.h);
-    let slope2 = vec![
-        (coarsest_h, finest.1 * (coarsest_h / finest.0).powi(2)),
-        finest,
-    ];
+    // The slope-2 reference runs a factor 2 below the S errors, so that it overlays neither.
+    let (h_lo, h_hi) = (
+        conv_s.last().map_or(1.0, |r| r.h),
+        conv_s.first().map_or(1.0, |r| r.h),
+    );
+    let e_lo = 0.5 * conv_s.last().map_or(1.0, |r| r.error);
+    let slope2 = vec![(h_hi, e_lo * (h_hi / h_lo).powi(2)), (h_lo, e_lo)];
     let rate = |rows: &[ConvergenceRow]| rows.last().and_then(|r| r.rate).unwrap_or(f64::NAN);
     let (rate_p, rate_s) = (rate(&conv_p), rate(&conv_s));
     let fig_conv = Figure::new("FEM convergence on refinement: standing plane waves in a periodic box (P1, lumped mass, leapfrog)")
@@ -668,7 +669,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             )
             .series(Series::new("P wave", pts(&conv_p)).marker(Marker::Circle))
             .series(Series::new("S wave", pts(&conv_s)).marker(Marker::Square))
-            .series(Series::new("slope 2", slope2).line(LineStyle::Dotted))
+            .series(Series::new("slope 2 (reference)", slope2).line(LineStyle::Dotted))
             .legend(LegendPosition::LowerRight),
         );
     let mut csv_conv = String::from("wave,columns,h_mm,dt_us,steps,error,rate\n");
