@@ -178,6 +178,16 @@ fn colour_limit(setup: &Setup, outs: &[&RunOutput]) -> f64 {
     }
 }
 
+/// 2-D Poisson's ratio ν = 1 − 2/(c_P/c_S)² (Eq. 75), with rounding noise about 0 removed.
+fn poisson_2d(ratio: f64) -> f64 {
+    let nu = 1.0 - 2.0 / (ratio * ratio);
+    if nu.abs() < 1e-12 {
+        0.0
+    } else {
+        nu
+    }
+}
+
 /// `fmt` helper: fixed decimals.
 fn f(v: f64, n: usize) -> String {
     format!("{v:.n$}")
@@ -771,9 +781,9 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         f(cp_fem_f, 4),
         f(l2_classical_p, 3),
         f(cp / csf, 3),
-        f(1.0 - 2.0 * (csf / cp).powi(2), 3),
+        f(poisson_2d(cp / csf), 3),
         f(cp / csr, 3),
-        f(1.0 - 2.0 * (csr / cp).powi(2), 3),
+        f(poisson_2d(cp / csr), 3),
         f(l2_relaxed_p, 3),
         f(tol_p, 3),
         f(dphase, 3),
