@@ -224,6 +224,42 @@ fn driver_values_and_gradients_match_standalone_runs_bit_for_bit() {
     }
 }
 
+/// The copper decks' phase response: `mlsm dakota` on the CI copper base and `mlsm run` with
+/// the same inputs give the same c_P/c_S residual bit for bit (the run's `phase.json`).
+#[test]
+fn driver_phase_response_matches_standalone_run_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        root().join("dakota/ci_copper.toml"),
+        dir.path().join("ci_copper.toml"),
+    )
+    .unwrap();
+    let x = [("zeta", 0.02), ("xi", 0.15), ("inertia", 2.1)];
+    let (o, res) = run_driver(dir.path(), "ci_copper.toml", &params_file(&x, 1, 1));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let value: f64 = res
+        .unwrap()
+        .split_whitespace()
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    let out = dir.path().join("run");
+    let o = mlsm()
+        .current_dir(dir.path())
+        .args(["run", "ci_copper.toml", "-q", "--out"])
+        .arg(&out)
+        .args(["--set", "damping.zeta=0.02", "--set", "lattice.stiffness_ratio=0.15"])
+        .args(["--set", "lattice.inertia=2.1"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ph: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("phase.json")).unwrap()).unwrap();
+    let ratio = ph["p"]["c_km_s"].as_f64().unwrap() / ph["s"]["c_km_s"].as_f64().unwrap();
+    assert_eq!(value, (ratio - 1.9304) / 1.9304);
+}
+
 #[test]
 fn inspect_prints_parsed_evaluations() {
     let fixture = root().join("tests/data/dakota-params/standard_batch_size3.in");

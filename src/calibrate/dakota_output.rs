@@ -64,7 +64,8 @@ pub fn parse_dakota_output(text: &str) -> Option<Summary> {
                     .map(|(v, _)| v)
                     .collect(),
             );
-        } else if t.starts_with("<<<<< Best residual terms") && terms.is_none() {
+        } else if t.starts_with("<<<<< Best residual term") && terms.is_none() {
+            // "terms =" with several, "term  =" with one (Dakota 6.24).
             terms = Some(
                 numbers_block(&mut after(k))
                     .into_iter()
@@ -165,6 +166,27 @@ Confidence Intervals on Calibrated Parameters:
 
 <<<<< Iterator nl2sol completed.
 ";
+
+    /// A one-term calibration (the CI copper deck, Dakota 6.24): "term" in the singular.
+    #[test]
+    fn reads_a_single_residual_term() {
+        let tail = "\
+***** ABSOLUTE FUNCTION CONVERGENCE *****
+<<<<< Function evaluation summary: 29 total (26 new, 3 duplicate)
+<<<<< Best parameters          =
+                      6.0000000000e-02 zeta
+                      1.4682117059e-01 xi
+                      2.3328004526e+00 inertia
+<<<<< Best residual term  =
+                      2.9125507181e-04
+<<<<< Best residual norm =  2.9125507181e-04; 0.5 * norm^2 =  4.2414758428e-08
+<<<<< Best evaluation ID: 23
+";
+        let s = parse_dakota_output(tail).unwrap();
+        assert_eq!(s.best_parameters.len(), 3);
+        assert_eq!(s.best_residual_terms, vec![2.9125507181e-04]);
+        assert!(s.converged);
+    }
 
     #[test]
     fn reads_the_final_blocks() {

@@ -184,7 +184,12 @@ pub fn dakota_blocks(s: &Summary, prec: usize) -> String {
             o.push('\n');
         }
     }
-    o.push_str("<<<<< Best residual terms =\n");
+    // Dakota's own spelling: singular (two spaces) for a single term.
+    o.push_str(if s.best_residual_terms.len() == 1 {
+        "<<<<< Best residual term  =\n"
+    } else {
+        "<<<<< Best residual terms =\n"
+    });
     for v in &s.best_residual_terms {
         o.push_str(&value_line(*v, prec));
         o.push('\n');
