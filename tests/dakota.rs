@@ -249,7 +249,12 @@ fn driver_phase_response_matches_standalone_run_bit_for_bit() {
         .current_dir(dir.path())
         .args(["run", "ci_copper.toml", "-q", "--out"])
         .arg(&out)
-        .args(["--set", "damping.zeta=0.02", "--set", "lattice.stiffness_ratio=0.15"])
+        .args([
+            "--set",
+            "damping.zeta=0.02",
+            "--set",
+            "lattice.stiffness_ratio=0.15",
+        ])
         .args(["--set", "lattice.inertia=2.1"])
         .output()
         .unwrap();

@@ -1,5 +1,5 @@
 //! Long-wave (k → 0) relations of the regular triangular lattice, paper
-//! Eqs. 62–75, in both rotation limits (`/work/shared/physics.md`, "Long-wave limits").
+//! Eqs. 62–75, in both rotation limits (verified against the exact Bloch slopes in `crate::bloch`).
 //!
 //! Inputs: normal and shear spring stiffness Kn, Ks (kN/mm; 1 GPa·m = 1000 kN/mm),
 //! node mass m (mg), lattice spacing d (mm), node rotational inertia I (mg·mm²).
