@@ -476,8 +476,8 @@ fn windowed_coefficient(
     (s * dt, bound * dt)
 }
 
-struct Plan {
-    setup: Setup,
+struct Plan<'a> {
+    setup: &'a Setup,
     receivers: Vec<RayReceiver>,
     branches: Branches,
     c_s_relaxed: f64,
@@ -511,7 +511,8 @@ pub fn run_study(
     options: &DispersionOptions,
     progress: &(dyn Fn(&str) + Sync),
 ) -> Result<DispersionStudy, DispersionError> {
-    let plan = prepare(text, name, overrides, options)?;
+    let base = prepare(text, name, overrides, options)?;
+    let plan = plan_for(&base)?;
     let freq_plans = plan_frequencies(&plan, options)?;
     let n = freq_plans.len();
     let done = std::sync::atomic::AtomicUsize::new(0);
@@ -553,7 +554,7 @@ fn prepare(
     name: &str,
     overrides: &[String],
     options: &DispersionOptions,
-) -> Result<Plan, DispersionError> {
+) -> Result<Setup, DispersionError> {
     if options.freqs_mhz.is_empty() {
         return Err(DispersionError::NoFrequencies);
     }
@@ -580,13 +581,12 @@ fn prepare(
     if !(options.mcst_l_mm.is_finite() && options.mcst_l_mm >= 0.0) {
         return bad("mcst_l_mm", options.mcst_l_mm, "must be ≥ 0 (mm)");
     }
-    let setup = config::load(text, name, overrides)?;
-    plan_for(setup)
+    Ok(config::load(text, name, overrides)?)
 }
 
 /// The receivers, branches and long-wave speeds of a validated setup.
-fn plan_for(setup: Setup) -> Result<Plan, DispersionError> {
-    let (receivers, angle) = line_receivers(&setup)?;
+fn plan_for(setup: &Setup) -> Result<Plan<'_>, DispersionError> {
+    let (receivers, angle) = line_receivers(setup)?;
     let branches = Branches::new(setup.params, angle);
     let p = &setup.params;
     let lw = LatticeLongWave::new(p.kn, p.ks, p.mass, p.d, p.inertia).map_err(|e| {
@@ -729,7 +729,7 @@ pub fn phase_at_source_frequency(
         crate::sim::source::Wavelet::Ricker { frequency, .. } => frequency,
         crate::sim::source::Wavelet::Cosine { .. } => return Err(DispersionError::NotRicker),
     };
-    let plan = plan_for(setup.clone())?;
+    let plan = plan_for(setup)?;
     let mut fp = freq_plan(&plan, f, windows.p_window_periods, windows.p_taper_periods)?;
     fp.l_s = windows.s_window_periods / f;
     fp.tau_s = windows.s_taper_periods / f;

@@ -57,7 +57,7 @@ pub fn parse_dakota_output(text: &str) -> Option<Summary> {
                     })
                     .collect::<Vec<_>>(),
             );
-        } else if t.starts_with("<<<<< Best model responses") {
+        } else if t.starts_with("<<<<< Best model response") {
             model = Some(
                 numbers_block(&mut after(k))
                     .into_iter()

@@ -178,7 +178,11 @@ pub fn dakota_blocks(s: &Summary, prec: usize) -> String {
         o.push_str(&format!("{} {}\n", value_line(p.value, prec), p.descriptor));
     }
     if let Some(m) = &s.best_model_responses {
-        o.push_str("Original (as-posed) response:\n<<<<< Best model responses =\n");
+        o.push_str(if m.len() == 1 {
+            "Original (as-posed) response:\n<<<<< Best model response =\n"
+        } else {
+            "Original (as-posed) response:\n<<<<< Best model responses =\n"
+        });
         for v in m {
             o.push_str(&value_line(*v, prec));
             o.push('\n');

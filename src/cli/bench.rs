@@ -92,32 +92,23 @@ pub fn run(a: BenchArgs) -> Result<()> {
     Ok(())
 }
 
-/// The paper model as a driver base configuration, with a buried receiver line and the ratio
-/// residuals as responses (the copper deck's layout).
-fn overhead_base() -> String {
-    let mut text = crate::config::preset_text("paper-table2")
-        .unwrap_or_default()
-        .to_string();
-    text = text.replace("delay = 0.0 ", "delay = 0.5 ");
-    text = text.replace("points = []", "points = [[2.828, -2.828], [4.243, -4.243], [5.657, -5.657], [7.071, -7.071], [8.485, -8.485], [9.899, -9.899]]");
-    text = text.replace("surface = { start = 0.0, stop = 20.0, step = 2.0 }", "");
-    text.push_str("\n[analysis]\nmin_distance = 1.0\n\n[dakota]\nvariables = { zeta = \"damping.zeta\", xi = \"lattice.stiffness_ratio\", inertia = \"lattice.inertia\" }\nresponses = [\"ps_ratio_residuals\"]\n");
-    text
-}
+/// The main copper deck's base configuration (the paper model, the buried ray, the phase
+/// response), compiled in so the benchmark measures exactly what that deck's driver does.
+const OVERHEAD_BASE: &str = include_str!("../../dakota/copper.toml");
 
 fn driver_overhead(a: &BenchArgs) -> Result<()> {
     use crate::analysis::{analyze, AnalysisSettings};
     use crate::dakota::params::parse_parameters;
     use crate::dakota::results::{write_results, Responses};
     use crate::driver::Driver;
-    let base = overhead_base();
-    let params = "                                          3 variables\n                      1.200000000000000e-01 zeta\n                      2.000000000000000e-01 xi\n                      4.000000000000000e-02 inertia\n                                          6 functions\n                                          1 ASV_1:least_sq_term_1\n                                          1 ASV_2:least_sq_term_2\n                                          1 ASV_3:least_sq_term_3\n                                          1 ASV_4:least_sq_term_4\n                                          1 ASV_5:least_sq_term_5\n                                          1 ASV_6:least_sq_term_6\n                                          3 derivative_variables\n                                          1 DVV_1:zeta\n                                          2 DVV_2:xi\n                                          3 DVV_3:inertia\n                                          0 analysis_components\n                                          1 eval_id\n                                          0 metadata\n";
+    let base = OVERHEAD_BASE;
+    let params = "                                          3 variables\n                      6.000000000000000e-02 zeta\n                      2.000000000000000e-01 xi\n                      4.000000000000000e-02 inertia\n                                          1 functions\n                                          1 ASV_1:least_sq_term_1\n                                          3 derivative_variables\n                                          1 DVV_1:zeta\n                                          2 DVV_2:xi\n                                          3 DVV_3:inertia\n                                          0 analysis_components\n                                          1 eval_id\n                                          0 metadata\n";
     let reps = a.repeat.max(1) as usize * 5;
     let dir = tempfile::tempdir()?;
     // Traces to analyse come from one untimed run.
-    let driver = Driver::new(&base, "overhead")?;
+    let driver = Driver::new(base, "overhead")?;
     let vals = [
-        ("damping.zeta".to_string(), 0.12),
+        ("damping.zeta".to_string(), 0.06),
         ("lattice.stiffness_ratio".to_string(), 0.2),
         ("lattice.inertia".to_string(), 0.04),
     ];
@@ -127,7 +118,7 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
     let mut best = [f64::INFINITY; 6];
     for _ in 0..reps {
         let t = Instant::now();
-        let d = Driver::new(&base, "overhead")?;
+        let d = Driver::new(base, "overhead")?;
         let t1 = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let evals = parse_parameters(params).map_err(anyhow::Error::msg)?;
@@ -141,14 +132,19 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
         drop(sim);
         let t = Instant::now();
         let an = analyze(&s, &out.traces, &settings)?;
+        let phase = crate::analysis::dispersion::phase_at_source_frequency(
+            &s,
+            &out.traces,
+            &settings.phase_windows(),
+        )
+        .map_err(anyhow::Error::msg)?;
         let values = crate::analysis::responses::evaluate(
-            &[crate::analysis::responses::ResponseName::PsRatioResiduals],
+            &[crate::analysis::responses::ResponseName::PsPhaseRatioResidual],
             &an,
-            None,
+            Some(&phase),
             &Default::default(),
         )
-        // Only the cost matters here; a missing pick gives zeros.
-        .unwrap_or_else(|_| vec![0.0; 6]);
+        .map_err(anyhow::Error::msg)?;
         let t5 = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let mut r = Responses::for_evaluation(&evals[0]);
@@ -176,7 +172,7 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
         "parameters file",
         "setup: lattice + Δt_cr",
         "simulation set-up",
-        "analysis + responses",
+        "analysis + phase + resp.",
         "results write",
     ];
     let total: f64 = best.iter().sum::<f64>() + start;
