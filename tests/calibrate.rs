@@ -684,7 +684,7 @@ fn ci_copper_deck_builtin_vs_dakota() {
     let (b, _) = calibrate_json(dir.path(), "ci_copper_nl2sol.in", &["--solver", "builtin"]);
     let (d, err) = calibrate_json(dir.path(), "ci_copper_nl2sol.in", &["--solver", "dakota"]);
     assert!(err.contains("solver: Dakota"), "{err}");
-    let (lo, hi) = ([0.0, 0.1, 0.3], [0.06, 0.5, 10.0]);
+    let (lo, hi) = ([0.0, 0.1, 0.3], [0.02, 0.5, 10.0]);
     for (who, j) in [("built-in", &b), ("Dakota", &d)] {
         let x = best(j);
         let r = j["best_residual_terms"].as_array().unwrap();
@@ -712,9 +712,10 @@ fn ci_copper_deck_builtin_vs_dakota() {
             .current_dir(dir.path())
             .args(["run", "ci_copper.toml", "-q", "--out"])
             .arg(&out)
-            .args(["--set", &format!("damping.zeta={:?}", x[0])])
-            .args(["--set", &format!("lattice.stiffness_ratio={:?}", x[1])])
-            .args(["--set", &format!("lattice.inertia={:?}", x[2])])
+            // 16 significant digits: what the parameters file gave the driver.
+            .args(["--set", &format!("damping.zeta={:.15e}", x[0])])
+            .args(["--set", &format!("lattice.stiffness_ratio={:.15e}", x[1])])
+            .args(["--set", &format!("lattice.inertia={:.15e}", x[2])])
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", text(&o).1);
