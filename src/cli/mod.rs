@@ -10,6 +10,7 @@ mod bloch;
 mod calibrate;
 mod dakota;
 mod dispersion;
+mod reproduce;
 mod run;
 mod theory;
 
@@ -56,6 +57,8 @@ enum Command {
     /// The Sec. 5 dispersion study: one run per Ricker frequency, P and S phase velocities,
     /// ω(k), the Eq. 32 fit, Bloch and MCST curves.
     Dispersion(dispersion::DispersionArgs),
+    /// Reproduce the paper: every study's tables, figures (PNG, SVG, data) and REPORT.md.
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 #[derive(Args, Debug)]
@@ -179,6 +182,7 @@ pub fn main() -> i32 {
         Command::Analyze(a) => analyze::run(a),
         Command::Theory(a) => theory::run(a),
         Command::Dispersion(a) => dispersion::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
     };
     match result {
         Ok(()) => 0,

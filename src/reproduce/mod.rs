@@ -88,6 +88,71 @@ pub struct StudyOutput {
 pub enum ReproduceError {
     #[error("{study}: {message}")]
     Study { study: String, message: String },
+    /// A bad input file (given as text by the CLI): its name, the line (0 when unknown).
+    #[error("{file}: line {line}: {message}")]
+    Input {
+        file: String,
+        line: usize,
+        message: String,
+    },
     #[error(transparent)]
     Plot(#[from] PlotError),
+}
+
+/// A study that needs nothing but its scale.
+#[derive(Debug, Clone, Copy)]
+pub struct Study {
+    /// Name used by `mlsm reproduce --only` and in the report.
+    pub name: &'static str,
+    /// Section heading in REPORT.md.
+    pub title: &'static str,
+    pub run: fn(Scale) -> Result<StudyOutput, ReproduceError>,
+}
+
+/// Every scale-only study, in report order. The calibration history ([`history::study`]) reads
+/// the calibration runs' files and is run by the CLI beside these.
+pub fn studies() -> Vec<Study> {
+    vec![
+        Study {
+            name: "table2",
+            title: "Table 2: the identified inputs and the lattice they define",
+            run: paper::table2,
+        },
+        Study {
+            name: "fig01",
+            title: "Fig. 1: modified couple stress theory, phase and group velocity",
+            run: paper::fig01,
+        },
+        Study {
+            name: "fig04_05",
+            title: "Figs. 4 and 5: cosine and Ricker sources",
+            run: paper::fig04_05,
+        },
+        Study {
+            name: "fig06",
+            title: "Fig. 6: numerical damping",
+            run: paper::fig06,
+        },
+        Study {
+            name: "fig07",
+            title: "Fig. 7: velocity ratio against stiffness ratio",
+            run: paper::fig07,
+        },
+        Study {
+            name: "fig08",
+            title: "Fig. 8: lattice spacing",
+            run: paper::fig08,
+        },
+        Study {
+            name: "fig10",
+            title:
+                "Fig. 10 and Sec. 3.5: velocity ratio and Poisson's ratio with and without rotation",
+            run: paper::fig10,
+        },
+        Study {
+            name: "fig11",
+            title: "Fig. 11: velocities against micro-inertia",
+            run: paper::fig11,
+        },
+    ]
 }

@@ -1,0 +1,303 @@
+//! `mlsm reproduce [--quick] [--out results] [--threads N] [--only a,b] [calibration files]`:
+//! runs the paper's studies ([`crate::reproduce`]), writes each table (`<name>.csv`), figure
+//! (`<name>.png`, `<name>.svg`, `<name>.data.csv`), `report_table.csv` and `REPORT.md`, all
+//! atomically, with a progress line per study on stderr.
+//!
+//! The calibration history reads the files of the calibration runs that `scripts/reproduce`
+//! made (`--deck`, `--dakota-tabular`, `--builtin-tabular`, with optional `--*-json` and
+//! `--*-log`); without any tabular file that study is skipped and the report says so.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Args;
+
+use super::{InputError, ThreadArgs};
+use crate::io::write_atomic;
+use crate::plot::{render_png, render_svg};
+use crate::reproduce::history::{self, HistoryInput, Solver, SolverRun, TextFile};
+use crate::reproduce::report::{self, ReportMeta, StudyResult};
+use crate::reproduce::{studies, ReproduceError, Scale, StudyOutput};
+
+/// Name of the calibration-history study for `--only`.
+const HISTORY: &str = "calibration";
+
+#[derive(Args, Debug)]
+pub struct ReproduceArgs {
+    /// Coarse, CI-sized models (minutes on 2 cores) instead of the paper's sizes.
+    #[arg(long)]
+    pub quick: bool,
+    /// Output directory (created if missing).
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// Run only these studies (comma-separated names; see --list).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// List the studies and exit.
+    #[arg(long)]
+    pub list: bool,
+    /// The calibration deck whose runs the history shows (for its variable names and base model).
+    #[arg(long, value_name = "DECK.in")]
+    pub deck: Option<PathBuf>,
+    /// Tabular data file of the Dakota run of the deck.
+    #[arg(long, value_name = "FILE")]
+    pub dakota_tabular: Option<PathBuf>,
+    /// `mlsm calibrate --json` output of the Dakota run.
+    #[arg(long, value_name = "FILE")]
+    pub dakota_json: Option<PathBuf>,
+    /// Stdout of the Dakota run (for the log excerpt and NL2SOL's iteration table).
+    #[arg(long, value_name = "FILE")]
+    pub dakota_log: Option<PathBuf>,
+    /// Why Dakota did not run (stated in the report).
+    #[arg(long, value_name = "TEXT")]
+    pub dakota_absent: Option<String>,
+    /// Tabular data file of the built-in run of the deck.
+    #[arg(long, value_name = "FILE")]
+    pub builtin_tabular: Option<PathBuf>,
+    /// `mlsm calibrate --json` output of the built-in run.
+    #[arg(long, value_name = "FILE")]
+    pub builtin_json: Option<PathBuf>,
+    /// Stdout of the built-in run.
+    #[arg(long, value_name = "FILE")]
+    pub builtin_log: Option<PathBuf>,
+    #[command(flatten)]
+    pub threads: ThreadArgs,
+}
+
+fn read(path: &Path, what: &str) -> Result<TextFile> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| InputError(format!("cannot read the {what} {}: {e}", path.display())))?;
+    Ok(TextFile {
+        name: path.display().to_string(),
+        text,
+    })
+}
+
+fn read_opt(path: &Option<PathBuf>, what: &str) -> Result<Option<TextFile>> {
+    path.as_ref().map(|p| read(p, what)).transpose()
+}
+
+/// I⁰ of the deck's base model: the `--config FILE` of its analysis driver, next to the deck.
+fn reference_inertia(deck_path: &Path, deck_text: &str) -> Option<f64> {
+    let deck = crate::dakota::deck::parse_deck(deck_text).ok()?;
+    let words = crate::calibrate::split_driver(deck.interface.analysis_drivers.first()?).ok()?;
+    let i = words.iter().position(|w| w == "--config")?;
+    let base = deck_path.parent()?.join(words.get(i + 1)?);
+    let text = std::fs::read_to_string(&base).ok()?;
+    let setup = crate::config::load(&text, &base.display().to_string(), &[]).ok()?;
+    Some(setup.params.reference_inertia())
+}
+
+fn write_study(out: &Path, s: &StudyOutput) -> Result<()> {
+    for t in &s.tables {
+        write_atomic(&out.join(format!("{}.csv", t.name)), t.csv.as_bytes())?;
+    }
+    for f in &s.figures {
+        let png = render_png(&f.figure, f.width, f.height)
+            .with_context(|| format!("rendering {}.png", f.name))?;
+        if png.len() > 300_000 {
+            eprintln!(
+                "mlsm reproduce: warning: {}.png is {} KB (> 300 KB)",
+                f.name,
+                png.len() / 1000
+            );
+        }
+        write_atomic(&out.join(format!("{}.png", f.name)), &png)?;
+        let svg = render_svg(&f.figure, f.width, f.height)
+            .with_context(|| format!("rendering {}.svg", f.name))?;
+        write_atomic(&out.join(format!("{}.svg", f.name)), svg.as_bytes())?;
+        let data = f
+            .figure
+            .data_csv()
+            .with_context(|| format!("data of {}", f.name))?;
+        write_atomic(&out.join(format!("{}.data.csv", f.name)), data.as_bytes())?;
+    }
+    Ok(())
+}
+
+pub fn run(a: ReproduceArgs) -> Result<()> {
+    a.threads.install()?;
+    let all = studies();
+    if a.list {
+        for s in &all {
+            println!("{:<10} {}", s.name, s.title);
+        }
+        println!("{HISTORY:<10} Calibration history (Fig. 12 analogue; needs the calibration runs' files)");
+        return Ok(());
+    }
+    for o in &a.only {
+        if o != HISTORY && !all.iter().any(|s| s.name == o) {
+            let names: Vec<&str> = all.iter().map(|s| s.name).chain([HISTORY]).collect();
+            return Err(InputError(format!(
+                "--only {o}: no such study; available: {}",
+                names.join(", ")
+            ))
+            .into());
+        }
+    }
+    let selected = |name: &str| a.only.is_empty() || a.only.iter().any(|o| o == name);
+    let scale = if a.quick { Scale::Quick } else { Scale::Full };
+    std::fs::create_dir_all(&a.out)
+        .with_context(|| format!("cannot create the output directory {}", a.out.display()))?;
+    // Read every input before the long runs, so a missing file fails at once.
+    let history_input = if selected(HISTORY) {
+        let dak = read_opt(&a.dakota_tabular, "Dakota tabular file")?;
+        let bui = read_opt(&a.builtin_tabular, "built-in tabular file")?;
+        if dak.is_none() && bui.is_none() {
+            None
+        } else {
+            let deck_path = a.deck.clone().ok_or_else(|| {
+                InputError("--deck is required with --dakota-tabular / --builtin-tabular".into())
+            })?;
+            let deck = read(&deck_path, "calibration deck")?;
+            let i0 = reference_inertia(&deck_path, &deck.text);
+            let mut runs = Vec::new();
+            if let Some(t) = dak {
+                runs.push(SolverRun {
+                    solver: Solver::Dakota,
+                    tabular: t,
+                    summary: read_opt(&a.dakota_json, "Dakota summary JSON")?,
+                    log: read_opt(&a.dakota_log, "Dakota log")?,
+                });
+            }
+            if let Some(t) = bui {
+                runs.push(SolverRun {
+                    solver: Solver::Builtin,
+                    tabular: t,
+                    summary: read_opt(&a.builtin_json, "built-in summary JSON")?,
+                    log: read_opt(&a.builtin_log, "built-in log")?,
+                });
+            }
+            let deck_name = deck_path
+                .file_name()
+                .map(|n| n.to_string_lossy().to_string())
+                .unwrap_or_else(|| deck.name.clone());
+            Some(HistoryInput {
+                deck: TextFile {
+                    name: deck_name,
+                    text: deck.text,
+                },
+                reference_inertia: i0,
+                runs,
+                dakota_absent: a.dakota_absent.clone(),
+            })
+        }
+    } else {
+        None
+    };
+    let t_all = Instant::now();
+    let chosen: Vec<_> = all.iter().filter(|s| selected(s.name)).collect();
+    let n = chosen.len() + usize::from(history_input.is_some());
+    let mut results = Vec::new();
+    let mut skipped = Vec::new();
+    for (k, s) in chosen.iter().enumerate() {
+        let t0 = Instant::now();
+        let output = (s.run)(scale).with_context(|| format!("study {}", s.name))?;
+        let secs = t0.elapsed().as_secs_f64();
+        write_study(&a.out, &output)?;
+        eprintln!(
+            "mlsm reproduce: [{}/{n}] {:<10} {:>7.1} s  ({} figures, {} tables, {} report rows)",
+            k + 1,
+            s.name,
+            secs,
+            output.figures.len(),
+            output.tables.len(),
+            output.rows.len()
+        );
+        results.push(StudyResult {
+            name: s.name.to_string(),
+            title: s.title.to_string(),
+            output,
+            seconds: secs,
+        });
+    }
+    let solver_note = match &history_input {
+        Some(h) => {
+            let version = h
+                .runs
+                .iter()
+                .filter(|r| r.solver == Solver::Dakota)
+                .filter_map(|r| r.log.as_ref())
+                .find_map(|l| {
+                    l.text
+                        .lines()
+                        .find(|x| x.starts_with("Dakota version"))
+                        .map(|x| x.trim_end_matches('.').to_string())
+                });
+            if h.runs.iter().any(|r| r.solver == Solver::Dakota) {
+                format!(
+                    "the real Dakota ({}) ran the deck `{}`; the built-in Levenberg–Marquardt \
+                     solver ran the same deck for comparison{}",
+                    version.unwrap_or_else(|| "version not in the log".into()),
+                    h.deck.name,
+                    if h.runs.iter().any(|r| r.solver == Solver::Builtin) {
+                        ""
+                    } else {
+                        " (not given here)"
+                    }
+                )
+            } else {
+                format!(
+                    "the built-in Levenberg–Marquardt solver ran the deck `{}`; Dakota was not used ({})",
+                    h.deck.name,
+                    h.dakota_absent.as_deref().unwrap_or("no Dakota tabular file given")
+                )
+            }
+        }
+        None => "no calibration was run (no tabular file given to `mlsm reproduce`)".to_string(),
+    };
+    if let Some(h) = &history_input {
+        let t0 = Instant::now();
+        let output = history::study(h).map_err(|e| match e {
+            // A malformed input file is bad input (exit code 2), named by the error.
+            ReproduceError::Input { .. } => anyhow::Error::from(InputError(e.to_string())),
+            e => anyhow::Error::from(e).context("study calibration"),
+        })?;
+        let secs = t0.elapsed().as_secs_f64();
+        write_study(&a.out, &output)?;
+        eprintln!("mlsm reproduce: [{n}/{n}] {HISTORY:<10} {secs:>7.1} s  (from the runs' files)");
+        results.push(StudyResult {
+            name: HISTORY.into(),
+            title: "Calibration history (the analogue of Fig. 12)".into(),
+            output,
+            seconds: secs,
+        });
+    } else if selected(HISTORY) {
+        skipped.push((
+            HISTORY.to_string(),
+            "no calibration tabular file given (scripts/reproduce runs the decks)".to_string(),
+        ));
+    }
+    let rows: Vec<_> = results.iter().flat_map(|r| r.output.rows.iter()).collect();
+    let mut ids = std::collections::BTreeSet::new();
+    for r in &rows {
+        if !ids.insert(r.id.as_str()) {
+            anyhow::bail!("two report rows share the id `{}`", r.id);
+        }
+    }
+    let table = report::table_csv(&rows);
+    let mut cmd: Vec<String> = std::env::args().collect();
+    if let Some(first) = cmd.first_mut() {
+        *first = "mlsm".into();
+    }
+    let meta = ReportMeta {
+        scale,
+        solver_note,
+        threads: rayon::current_num_threads(),
+        total_seconds: t_all.elapsed().as_secs_f64(),
+        skipped,
+        command: cmd.join(" "),
+    };
+    let md = report::report_markdown(&results, &meta);
+    write_atomic(&a.out.join("report_table.csv"), table.as_bytes())?;
+    write_atomic(&a.out.join("REPORT.md"), md.as_bytes())?;
+    eprintln!(
+        "mlsm reproduce: wrote {} ({} studies, {} report rows) in {:.1} s",
+        a.out.join("REPORT.md").display(),
+        results.len(),
+        rows.len(),
+        meta.total_seconds
+    );
+    Ok(())
+}
