@@ -652,7 +652,7 @@ pub fn fig01(_scale: Scale) -> Result<StudyOutput, ReproduceError> {
         figures: vec![figure(study, fig, 1200, 600)],
         rows: Vec::new(),
         markdown: format!(
-            "Closed forms (`crate::theory::mcst`). Both velocities rise monotonically with l·k₁; the \
+            "![{study}]({study}.png)\n\nClosed forms (`crate::theory::mcst`). Both velocities rise monotonically with l·k₁; the \
              phase velocity reaches c₁ at l·k₁ = √((λ+µ)/µ) = {} for the Table 2 lattice (Eq. 36). \
              The paper states no numbers for this figure.\n",
             fmt4(lk_c1)
