@@ -1827,7 +1827,7 @@ pub fn fig11(scale: Scale) -> Result<StudyOutput, ReproduceError> {
                 .marker(Marker::Circle)
                 .color(PALETTE[0]),
         )
-        .legend(LegendPosition::UpperLeft);
+        .legend(LegendPosition::Auto);
     let b = LinePlot::new("(b) S wave", Axis::log10("I/I⁰"), Axis::linear("c_S/c_S⁰"))
         .series(
             Series::new("Bloch phase velocity at f", b_s)
