@@ -22,9 +22,14 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// Figure stems every quick run must write (the other helper's studies add theirs when merged).
+/// Figure stems every quick run must write.
 const FIGURES: &[&str] = &[
     "fig01_mcst",
+    "fig09_snapshots",
+    "fig13_fem_snapshot",
+    "fig14_fem_trace",
+    "fem_convergence",
+    "fig15_dispersion",
     "fig04_cosine",
     "fig05_ricker",
     "fig06_damping",

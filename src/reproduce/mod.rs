@@ -144,6 +144,11 @@ pub fn studies() -> Vec<Study> {
             run: paper::fig08,
         },
         Study {
+            name: "fig09",
+            title: "Fig. 9: wavefield snapshots at 4 µs, classical against micro-polar",
+            run: fem_check::snapshots,
+        },
+        Study {
             name: "fig10",
             title:
                 "Fig. 10 and Sec. 3.5: velocity ratio and Poisson's ratio with and without rotation",
@@ -153,6 +158,16 @@ pub fn studies() -> Vec<Study> {
             name: "fig11",
             title: "Fig. 11: velocities against micro-inertia",
             run: paper::fig11,
+        },
+        Study {
+            name: "fig13_14",
+            title: "Figs. 13 and 14: classical LSM against the P1 FEM on the same nodes, and the FEM's convergence",
+            run: fem_check::fem_comparison,
+        },
+        Study {
+            name: "fig15",
+            title: "Fig. 15: dispersion, ω against k for P and S, Bloch curves and the Eq. 32 fit",
+            run: dispersion_fig::study,
         },
     ]
 }
