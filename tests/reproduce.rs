@@ -183,9 +183,22 @@ fn quick_run_writes_every_figure_and_the_report() {
         for ext in ["png", "svg", "data.csv"] {
             let p = dir.join(format!("{f}.{ext}"));
             let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
-            assert!(len > 1000, "{} missing or tiny ({len} bytes)", p.display());
-            if ext == "png" {
-                assert!(len < 300_000, "{} is {len} bytes (> 300 KB)", p.display());
+            match ext {
+                // A rendered figure with text and curves is never a few bytes.
+                "png" => assert!(
+                    (10_000..300_000).contains(&len),
+                    "{}: {len} bytes (expected 10 KB to 300 KB)",
+                    p.display()
+                ),
+                "svg" => assert!(len > 10_000, "{}: {len} bytes", p.display()),
+                _ => {
+                    let text = std::fs::read_to_string(&p).unwrap_or_default();
+                    assert!(
+                        text.starts_with("panel,series,x,y,value\n") && text.lines().count() >= 3,
+                        "{}: no plotted data",
+                        p.display()
+                    );
+                }
             }
         }
     }
