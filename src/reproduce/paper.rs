@@ -1209,7 +1209,7 @@ pub fn fig07(scale: Scale) -> Result<StudyOutput, ReproduceError> {
         )
         .ref_line(RefLine::horizontal(3f64.sqrt()).label("√3"))
         .ref_line(RefLine::horizontal(COPPER_RATIO).label("copper 1.9304"))
-        .legend(LegendPosition::UpperRight),
+        .legend(LegendPosition::LowerLeft),
     );
     let rows = vec![
         row(

@@ -16,6 +16,17 @@ pub const MD_DIGITS: usize = 4;
 /// Marks around the Markdown table (for the regeneration test).
 pub const TABLE_START: &str = "<!-- report-table:start -->";
 pub const TABLE_END: &str = "<!-- report-table:end -->";
+/// Rows repeated at the top of REPORT.md, when present.
+pub const HEADLINE: &[&str] = &[
+    "sec35_ratio_with_rotation",
+    "sec35_ratio_pr_with_rotation",
+    "sec35_ratio_without_rotation",
+    "calib_dakota_inertia",
+    "calib_builtin_inertia",
+    "fig06_optimal_zeta_with_rotation",
+    "fig08_largest_clean_d_delayed",
+    "eq32_l_sq",
+];
 /// Header of `report_table.csv`.
 pub const CSV_HEADER: [&str; 8] = [
     "id",
@@ -172,6 +183,28 @@ pub fn report_markdown(results: &[StudyResult], meta: &ReportMeta) -> String {
         if meta.scale == Scale::Quick { " --quick" } else { "" }
     );
     let _ = writeln!(s, "**Calibration solver:** {}\n", meta.solver_note);
+    let head: Vec<&&ReportRow> = HEADLINE
+        .iter()
+        .filter_map(|id| rows.iter().find(|r| r.id == *id))
+        .collect();
+    if !head.is_empty() {
+        let _ = writeln!(s, "## Headline\n");
+        for r in head {
+            let _ = writeln!(
+                s,
+                "- {}: paper {}, ours **{}**{}.",
+                r.quantity,
+                r.paper,
+                fmt_sig(r.ours, MD_DIGITS),
+                if r.unit.is_empty() {
+                    String::new()
+                } else {
+                    format!(" {}", r.unit)
+                }
+            );
+        }
+        s.push('\n');
+    }
     let _ = writeln!(s, "## The paper's numbers against this implementation\n");
     let _ = writeln!(
         s,
