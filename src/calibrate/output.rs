@@ -178,13 +178,22 @@ pub fn dakota_blocks(s: &Summary, prec: usize) -> String {
         o.push_str(&format!("{} {}\n", value_line(p.value, prec), p.descriptor));
     }
     if let Some(m) = &s.best_model_responses {
-        o.push_str("Original (as-posed) response:\n<<<<< Best model responses =\n");
+        o.push_str(if m.len() == 1 {
+            "Original (as-posed) response:\n<<<<< Best model response =\n"
+        } else {
+            "Original (as-posed) response:\n<<<<< Best model responses =\n"
+        });
         for v in m {
             o.push_str(&value_line(*v, prec));
             o.push('\n');
         }
     }
-    o.push_str("<<<<< Best residual terms =\n");
+    // Dakota's own spelling: singular (two spaces) for a single term.
+    o.push_str(if s.best_residual_terms.len() == 1 {
+        "<<<<< Best residual term  =\n"
+    } else {
+        "<<<<< Best residual terms =\n"
+    });
     for v in &s.best_residual_terms {
         o.push_str(&value_line(*v, prec));
         o.push('\n');
