@@ -280,17 +280,23 @@ pub struct DispersionStudy {
 }
 
 /// The exact branches of a lattice along one direction.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 pub struct Branches {
     params: LatticeParams,
     /// Direction (rad).
     angle: f64,
     /// Zone edge along it (1/mm).
     pub k_edge: f64,
+    /// ω of P and S on the grid k_edge·i/BRANCH_GRID, i = 1…BRANCH_GRID (computed once, on
+    /// first use: cut-offs and k(ω) both need it).
+    grid: std::sync::OnceLock<[Vec<f64>; 2]>,
+    /// The refined (cut-off, k) of P and S, computed once.
+    peaks: std::sync::OnceLock<[(f64, f64); 2]>,
 }
 
-/// Grid used to follow a branch from 0 to the zone edge.
-const BRANCH_GRID: usize = 512;
+/// Grid used to follow a branch from 0 to the zone edge (brackets for the cut-off, refined by
+/// golden-section search, and for k(ω), refined by bisection).
+const BRANCH_GRID: usize = 128;
 
 impl Branches {
     /// Branches along `angle` (radians from +x).
@@ -303,6 +309,23 @@ impl Branches {
             params,
             angle,
             k_edge: k_m / delta.cos(),
+            grid: std::sync::OnceLock::new(),
+            peaks: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// The branch `wave` on the grid (index i − 1 holds k = k_edge·i/BRANCH_GRID).
+    fn grid(&self, wave: Wave) -> &[f64] {
+        let g = self.grid.get_or_init(|| {
+            let k = |i: usize| self.k_edge * i as f64 / BRANCH_GRID as f64;
+            [
+                (1..=BRANCH_GRID).map(|i| self.omega(Wave::P, k(i))).collect(),
+                (1..=BRANCH_GRID).map(|i| self.omega(Wave::S, k(i))).collect(),
+            ]
+        });
+        match wave {
+            Wave::P => &g[0],
+            Wave::S => &g[1],
         }
     }
 
@@ -334,13 +357,12 @@ impl Branches {
         }
     }
 
-    /// Largest ω on the path from 0 to the zone edge (rad/µs) and the grid index it is at.
+    /// Largest ω on the grid from 0 to the zone edge (rad/µs) and the grid index it is at.
     fn top(&self, wave: Wave) -> (f64, usize) {
         let mut best = (0.0, 0);
-        for i in 1..=BRANCH_GRID {
-            let w = self.omega(wave, self.k_edge * i as f64 / BRANCH_GRID as f64);
+        for (i, &w) in self.grid(wave).iter().enumerate() {
             if w > best.0 {
-                best = (w, i);
+                best = (w, i + 1);
             }
         }
         best
@@ -348,7 +370,53 @@ impl Branches {
 
     /// The branch's cut-off (rad/µs): its largest ω along the direction.
     pub fn cutoff(&self, wave: Wave) -> f64 {
-        self.top(wave).0
+        self.peak(wave).0
+    }
+
+    /// The cut-off and the wave number (1/mm) where the branch reaches it.
+    fn peak(&self, wave: Wave) -> (f64, f64) {
+        let p = self
+            .peaks
+            .get_or_init(|| [self.find_peak(Wave::P), self.find_peak(Wave::S)]);
+        match wave {
+            Wave::P => p[0],
+            Wave::S => p[1],
+        }
+    }
+
+    fn find_peak(&self, wave: Wave) -> (f64, f64) {
+        let (w, imax) = self.top(wave);
+        if imax == BRANCH_GRID {
+            return (w, self.k_edge); // rising all the way: the top is at the zone edge
+        }
+        // Golden-section search for the maximum between the grid's neighbours of the top.
+        let k_at = |i: usize| self.k_edge * i as f64 / BRANCH_GRID as f64;
+        let (mut a, mut b) = (k_at(imax - 1), k_at(imax + 1));
+        let g = 0.5 * (5f64.sqrt() - 1.0);
+        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+        let (mut fc, mut fd) = (self.omega(wave, c), self.omega(wave, d));
+        for _ in 0..60 {
+            if fc > fd {
+                b = d;
+                d = c;
+                fd = fc;
+                c = b - g * (b - a);
+                fc = self.omega(wave, c);
+            } else {
+                a = c;
+                c = d;
+                fc = fd;
+                d = a + g * (b - a);
+                fd = self.omega(wave, d);
+            }
+        }
+        if w >= fc.max(fd) {
+            (w, k_at(imax))
+        } else if fc > fd {
+            (fc, c)
+        } else {
+            (fd, d)
+        }
     }
 
     /// The smallest k (1/mm) with ω(k) = `omega` on the rising part of the branch, or `None`
@@ -357,19 +425,19 @@ impl Branches {
         if !(omega.is_finite() && omega > 0.0) {
             return None;
         }
-        let (top, imax) = self.top(wave);
-        if omega >= top {
+        let (_, imax) = self.top(wave);
+        let (cut, k_peak) = self.peak(wave);
+        if omega >= cut {
             return None;
         }
         let k_at = |i: usize| self.k_edge * i as f64 / BRANCH_GRID as f64;
-        let mut hi = imax;
-        for i in 1..=imax {
-            if self.omega(wave, k_at(i)) >= omega {
-                hi = i;
-                break;
-            }
-        }
-        let (mut a, mut b) = (k_at(hi - 1), k_at(hi));
+        let grid = self.grid(wave);
+        // Bracket on the rising part: the first grid point at or above ω, or, when ω lies
+        // between the grid's top and the refined cut-off, the peak itself.
+        let (mut a, mut b) = match (1..=imax).find(|&i| grid[i - 1] >= omega) {
+            Some(hi) => (k_at(hi - 1), k_at(hi)),
+            None => (k_at(imax - 1), k_peak),
+        };
         for _ in 0..200 {
             let m = 0.5 * (a + b);
             if m <= a || m >= b {
