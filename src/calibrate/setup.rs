@@ -291,7 +291,7 @@ fn expand(v: &[f64], n: usize) -> Vec<f64> {
 /// | `absolute_conv_tol` | `absolute_conv_tol` | 1e-20 |
 /// | `singular_conv_tol` | `singular_conv_tol` | 1e-10 |
 /// | `singular_radius` | `singular_radius` | 1 |
-/// | `initial_trust_radius` | `initial_trust_radius` | MINPACK's 100‖D x₀‖ (see [`Settings`]) |
+/// | `initial_trust_radius` | `initial_trust_radius` | MINPACK's `factor·‖D x₀‖`, factor 1 (see [`Settings`]) |
 /// | `max_iterations` / `max_function_evaluations` | same | 100 / 1000 |
 /// | `jacobian` | `interval_type` | forward |
 /// | `fd_step` | `fd_step_size` (relative) | 1e-3 |

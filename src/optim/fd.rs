@@ -1,9 +1,15 @@
 //! The Jacobian `J = ∂r/∂x`: finite differences that never leave the box, or
 //! the problem's analytic Jacobian.
 //!
-//! Step: `h_j = fd_step · max(|x_j|, fd_min_magnitude)` (Dakota's relative
-//! interval with its minimum `0.01·fd_step_size`). The difference quotient
-//! divides by the *representable* step `x_j' − x_j`, not by `h_j`.
+//! Step: `h_j = fd_step · max(|x_j|, fd_min_magnitude · t_j)`, a relative
+//! step with a floor for `x_j` near 0. `t_j` is the parameter's typical
+//! magnitude (Dennis & Schnabel's `typx`, taken from the start: `|x₀_j|`, or
+//! 1 where `x₀_j = 0`). Dakota floors at `0.01·fd_step_size` in absolute
+//! terms, which is the case `t_j = 1`; for a parameter whose natural size is
+//! far below 1 that floor is a huge *relative* step (Hahn1's `b₇ ≈ −1.2e-7`
+//! got `h = 1e-9`, 1 % of itself, and the forward-difference truncation error
+//! cost two digits in every parameter). The difference quotient divides by
+//! the *representable* step `x_j' − x_j`, not by `h_j`.
 //!
 //! Rules at bounds (Dakota NL2SOL was observed to step backward at an upper
 //! bound, `dakota.md` §4):
@@ -22,6 +28,14 @@ use super::bounds::Bounds;
 use super::problem::{EvalFailure, Residuals};
 use super::report::EvaluationCounts;
 use super::settings::{JacobianMethod, Settings};
+
+/// Typical magnitudes `t_j` for the step floor: `|x₀_j|`, or 1 where the
+/// start is 0 (no scale is known).
+pub(crate) fn typical_magnitudes(x0: &[f64]) -> Vec<f64> {
+    x0.iter()
+        .map(|&v| if v != 0.0 { v.abs() } else { 1.0 })
+        .collect()
+}
 
 /// Check an evaluation result: right length and all finite.
 pub(crate) fn checked(
@@ -84,6 +98,7 @@ pub(crate) fn jacobian<P: Residuals + ?Sized>(
     r: &[f64],
     bounds: &Bounds,
     settings: &Settings,
+    typical: &[f64],
     counts: &mut EvaluationCounts,
     jac: &mut [f64],
 ) -> Result<(), String> {
@@ -116,7 +131,8 @@ pub(crate) fn jacobian<P: Residuals + ?Sized>(
     let mut stencils = Vec::with_capacity(n);
     for j in 0..n {
         let (l, u) = (lower[j], upper[j]);
-        let mut h = settings.fd_step * x[j].abs().max(settings.fd_min_magnitude);
+        let t = typical.get(j).copied().unwrap_or(1.0);
+        let mut h = settings.fd_step * x[j].abs().max(settings.fd_min_magnitude * t);
         if x[j] + h == x[j] {
             h = 4.0 * f64::EPSILON * x[j].abs();
         }
@@ -226,6 +242,65 @@ fn quotient(col: &mut [f64], a: &[f64], b: &[f64], step: f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn step_floor_follows_the_typical_magnitude() {
+        // Jacobian of r(x) = x² at x = 1e-7 from a start of -1e-6: the floor
+        // is 0.01·1e-6, below |x|, so h = fd_step·|x| (relative); with
+        // Dakota's absolute floor 0.01 the step would be 1e-9 = 1 % of x.
+        struct Sq;
+        impl Residuals for Sq {
+            fn n_params(&self) -> usize {
+                1
+            }
+            fn n_residuals(&self) -> usize {
+                1
+            }
+            fn eval(&self, x: &[f64], out: &mut [f64]) -> Result<(), EvalFailure> {
+                out[0] = x[0] * x[0];
+                Ok(())
+            }
+        }
+        let settings = Settings {
+            fd_step: 1e-7,
+            ..Settings::default()
+        };
+        let x = [1e-7];
+        let r = [1e-14];
+        let mut jac = [0.0];
+        let mut counts = EvaluationCounts::default();
+        let bounds = Bounds::unbounded(1);
+        let typical = typical_magnitudes(&[-1e-6]);
+        assert_eq!(typical, vec![1e-6]);
+        jacobian(
+            &Sq,
+            &x,
+            &r,
+            &bounds,
+            &settings,
+            &typical,
+            &mut counts,
+            &mut jac,
+        )
+        .unwrap();
+        // Forward difference of x²: 2x + h, relative error h/(2x) = 5e-8.
+        assert!((jac[0] / 2e-7 - 1.0).abs() < 1e-7, "{}", jac[0]);
+        // The absolute floor (t = 1): h = 1e-9, relative error 5e-3.
+        jacobian(
+            &Sq,
+            &x,
+            &r,
+            &bounds,
+            &settings,
+            &[1.0],
+            &mut counts,
+            &mut jac,
+        )
+        .unwrap();
+        assert!((jac[0] / 2e-7 - 1.0).abs() > 1e-3, "{}", jac[0]);
+        // A zero start has no scale: t = 1, Dakota's floor.
+        assert_eq!(typical_magnitudes(&[0.0, 3.0]), vec![1.0, 3.0]);
+    }
 
     #[test]
     fn one_sided_respects_bounds() {

@@ -16,6 +16,12 @@ use super::stats::{statistics_colmajor, Statistics, StatisticsUnavailable};
 const ACCEPT_RATIO: f64 = 1e-4;
 /// Trust-region shrink factor after a failed trial evaluation.
 const FAILURE_SHRINK: f64 = 0.25;
+/// `Δ₀ = factor·‖D x₀‖` (MINPACK's `factor`, documented range 0.1–100). 1
+/// lets the first step at most double `x` in the scaled norm, the cautious
+/// start NL2SOL also makes (`LMAX0 = 1`); MINPACK's usual 100 let BoxBOD's
+/// first step throw `b₂` to ~110, where `exp(−b₂x)` underflows and the
+/// problem is lost (see [`Settings::initial_trust_radius`]).
+const INITIAL_RADIUS_FACTOR: f64 = 1.0;
 
 /// The bounded Levenberg–Marquardt solver: holds validated settings; the
 /// problem and the iteration state are separate.
@@ -194,20 +200,26 @@ impl Model {
     }
 }
 
-/// Scaled relative step `max_j d_j|x⁺_j − x_j| / max_j d_j(|x⁺_j| + |x_j|)`
-/// (NL2SOL `RELDX`).
-fn reldx(x: &[f64], x1: &[f64], d: &[f64]) -> f64 {
-    let mut num = 0.0_f64;
-    let mut den = 0.0_f64;
-    for ((&a, &b), &dj) in x.iter().zip(x1).zip(d) {
-        num = num.max(dj * (b - a).abs());
-        den = den.max(dj * (a.abs() + b.abs()));
+/// Relative step `max_j |x⁺_j − x_j| / (|x⁺_j| + |x_j|)`, over the
+/// components not both zero.
+///
+/// NL2SOL's `RELDX` divides the largest *scaled* change `d_j|Δx_j|` by the
+/// largest scaled magnitude `max_j d_j(|x_j| + |x⁺_j|)`: a parameter that is
+/// small beside another (ENSO's phase coefficients beside its mean, MGH09's
+/// `b₂`) can then still be changing in its third digit when the test passes.
+/// The component-wise ratio asks every parameter to have settled to
+/// `x_conv_tol` relative to itself, which is what "relative change in x" means
+/// for each identified input; it is invariant to the units of each
+/// parameter, as `RELDX` is.
+fn reldx(x: &[f64], x1: &[f64]) -> f64 {
+    let mut worst = 0.0_f64;
+    for (&a, &b) in x.iter().zip(x1) {
+        let den = a.abs() + b.abs();
+        if den > 0.0 {
+            worst = worst.max((b - a).abs() / den);
+        }
     }
-    if den > 0.0 {
-        num / den
-    } else {
-        0.0
-    }
+    worst
 }
 
 struct Run<'a, P: ?Sized> {
@@ -219,6 +231,9 @@ struct Run<'a, P: ?Sized> {
     counts: EvaluationCounts,
     jacobian_evaluations: usize,
     iterations: usize,
+    /// Typical magnitude of each parameter for the FD step floor: `|x₀_j|`,
+    /// or 1 where the start is 0 (see [`fd`]).
+    typical: Vec<f64>,
 }
 
 impl<'a, P: Residuals + ?Sized> Run<'a, P> {
@@ -232,6 +247,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             counts: EvaluationCounts::default(),
             jacobian_evaluations: 0,
             iterations: 0,
+            typical: Vec::new(),
         }
     }
 
@@ -255,6 +271,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             r,
             self.bounds,
             self.s,
+            &self.typical,
             &mut self.counts,
             jac,
         )
@@ -286,6 +303,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
     fn solve<O: Observer + ?Sized>(mut self, x0: &[f64], observer: &mut O) -> Report {
         let (n, m, s) = (self.n, self.m, self.s);
         let mut x = x0.to_vec();
+        self.typical = fd::typical_magnitudes(x0);
         let mut r = match self.eval(&x) {
             Ok(r) => r,
             Err(message) => {
@@ -350,8 +368,8 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             if first {
                 delta = match s.initial_trust_radius {
                     Some(d) => d,
-                    None if xnorm > 0.0 => 100.0 * xnorm,
-                    None => 100.0,
+                    None if xnorm > 0.0 => INITIAL_RADIUS_FACTOR * xnorm,
+                    None => INITIAL_RADIUS_FACTOR,
                 };
             }
             // Active set: a parameter on a bound whose gradient component
@@ -455,7 +473,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                         // Failed trial: shrink the trust region and retry.
                         delta = FAILURE_SHRINK * delta.min(pnorm);
                         par /= FAILURE_SHRINK;
-                        if reldx(&x, &trial, &diag) <= s.false_conv_tol
+                        if reldx(&x, &trial) <= s.false_conv_tol
                             || delta <= f64::EPSILON * xnorm
                             || delta < f64::MIN_POSITIVE
                         {
@@ -506,7 +524,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     par *= 0.5;
                 }
 
-                let rel = reldx(&x, &trial, &diag);
+                let rel = reldx(&x, &trial);
                 if ratio >= ACCEPT_RATIO {
                     x = trial;
                     r = r1;

@@ -40,7 +40,8 @@
 //! `ρ = (‖r‖² − ‖r(x+s)‖²) / (‖r‖² − ‖r + J s‖²) ≥ 10⁻⁴`; `Δ` shrinks
 //! (factor 0.1–0.5 by quadratic interpolation) for `ρ ≤ ¼` and doubles
 //! (`Δ = 2‖Ds‖`) for `ρ ≥ ¾` or a Gauss–Newton step, as in `lmder`.
-//! `Δ₀ = 100‖D x₀‖` unless [`Settings::initial_trust_radius`] is given.
+//! `Δ₀ = ‖D x₀‖` (MINPACK's rule with `factor = 1`) unless
+//! [`Settings::initial_trust_radius`] is given.
 //!
 //! **Bounds: projection with an active set** (a projected Levenberg–Marquardt
 //! method in the sense of Kanzow, Yamashita & Fukushima 2004, with an
@@ -70,9 +71,13 @@
 //! * singular: the Gauss–Newton step is longer than `singular_radius·‖r‖`
 //!   (scaled norm) and the step of that length is predicted to remove at
 //!   most `singular_conv_tol·½‖r‖²`;
-//! * x: an accepted full Gauss–Newton step had scaled relative size
-//!   `≤ x_conv_tol` and the decrease was at most twice the prediction;
-//! * false: a rejected step had scaled relative size `≤ false_conv_tol`.
+//! * x: an accepted full Gauss–Newton step changed every parameter by at
+//!   most `x_conv_tol` relative to itself (`|Δx_j| ≤ tol·(|x_j| + |x⁺_j|)`;
+//!   NL2SOL's `RELDX` scales by the largest component instead, which let
+//!   small parameters stop in their third digit) and the decrease was at
+//!   most twice the prediction;
+//! * false: a rejected step had relative size `≤ false_conv_tol` (same
+//!   measure).
 //!
 //! Limits: `max_iterations` (accepted steps), `max_function_evaluations`
 //! (the solver's own evaluations; FD evaluations are not counted, as in

@@ -16,18 +16,22 @@
 //! | `max_iterations` | `max_iterations` | `MXITER` | 100 | Dakota Minimizer default |
 //! | `max_function_evaluations` | `max_function_evaluations` | `MXFCAL` | 1000 | Dakota Minimizer default |
 //! | `fd_step` | `fd_step_size` | (Dakota FD) | 1e-3 | Dakota `numerical_gradients` default |
-//! | `fd_min_magnitude` | — | — | 0.01 | Dakota's minimum FD interval is `0.01·fd_step_size` |
+//! | `fd_min_magnitude` | — | — | 0.01 | Dakota's minimum FD interval is `0.01·fd_step_size`; here relative to the start's magnitude (see the field) |
 //! | `jacobian` | `interval_type` | — | forward | Dakota `numerical_gradients` default |
-//! | `initial_trust_radius` | `initial_trust_radius` | `LMAX0` | `None` = `100‖D x₀‖` | **not** Dakota's: see below |
+//! | `initial_trust_radius` | `initial_trust_radius` | `LMAX0` | `None` = `‖D x₀‖` | **not** Dakota's: see below |
 //!
-//! Two deliberate departures: `singular_radius` is relative to `‖r‖`
-//! (documented on the field), and the initial trust radius. NL2SOL starts
-//! with `LMAX0 = 1` in its scaled norm; this solver uses MINPACK's
-//! `100‖D x₀‖` (Moré 1978) unless a radius is given. On the NIST StRD suite
-//! (central differences, `convergence_tolerance` 1e-12) the MINPACK rule
-//! solves 53/54 cases with a median of 102 evaluations, `Δ₀ = 1` solves
-//! 50/54 with a median of 169. Pass `Some(r)` to reproduce a deck's
-//! `initial_trust_radius r`.
+//! Three deliberate departures: `singular_radius` is relative to `‖r‖`
+//! (documented on the field); the finite-difference floor is relative to
+//! each parameter's typical magnitude (documented on `fd_min_magnitude`);
+//! and the initial trust radius. NL2SOL starts with `LMAX0 = 1` in its scaled
+//! norm, which depends on the units of the residuals; this solver uses
+//! MINPACK's rule `factor·‖D x₀‖` with `factor = 1` (MINPACK documents
+//! 0.1–100 and usually takes 100), so the first step can at most double `x`
+//! in the scaled norm. Measured on the NIST StRD decks of `scripts/nist-decks`
+//! (forward differences, step 1e-7, `convergence_tolerance` 1e-10, library
+//! level): factor 1 solves 52/54 with a median of 53 evaluations, factor 100
+//! 51/54 (BoxBOD start 1 lost on its first step) with a median of 51.5. Pass
+//! `Some(r)` to reproduce a deck's `initial_trust_radius r`.
 //!
 //! Sources for the keyword meanings: Dakota reference manual pages
 //! `method-nl2sol`, `method-nl2sol-x_conv_tol`, `-absolute_conv_tol`,
@@ -87,7 +91,7 @@ pub struct Settings {
     /// and its scaled relative size is at most this. Range `≥ 0`.
     pub false_conv_tol: f64,
     /// Initial trust-region radius in the scaled norm `‖D s‖`. `None` uses
-    /// MINPACK's rule `100·‖D x₀‖` (or 100 if that is zero). Dakota's
+    /// MINPACK's rule `factor·‖D x₀‖` with `factor = 1` (or 1 if that is zero). Dakota's
     /// `initial_trust_radius` may be passed here. Range `> 0`.
     pub initial_trust_radius: Option<f64>,
     /// Iteration limit (NL2SOL `MXITER`). An iteration is one Jacobian and
@@ -100,11 +104,18 @@ pub struct Settings {
     pub max_function_evaluations: usize,
     /// How the Jacobian is computed.
     pub jacobian: JacobianMethod,
-    /// Relative finite-difference step: `h_j = fd_step·max(|x_j|, fd_min_magnitude)`
-    /// (Dakota `fd_step_size`, relative interval type). Range `(0, 1)`.
+    /// Relative finite-difference step:
+    /// `h_j = fd_step·max(|x_j|, fd_min_magnitude·t_j)` (Dakota `fd_step_size`,
+    /// relative interval type), `t_j = |x₀_j|` or 1 where `x₀_j = 0`.
+    /// Range `(0, 1)`.
     pub fd_step: f64,
-    /// Smallest `|x_j|` used to size the FD step, so `h_j ≥ fd_step·fd_min_magnitude`.
-    /// Range `> 0`.
+    /// Floor of `|x_j|` in the FD step, as a fraction of the parameter's
+    /// typical magnitude `t_j` (its start `|x₀_j|`, or 1 for a zero start):
+    /// `h_j ≥ fd_step·fd_min_magnitude·t_j`. Dakota's floor is the absolute
+    /// `0.01·fd_step_size`, i.e. `t_j = 1` always; scaling it by the start
+    /// keeps the step relative for parameters whose natural size is far below
+    /// 1 (Hahn1's `b₇ ≈ −1.2e-7`: 1 % of itself under Dakota's floor, enough
+    /// forward-difference error to cost LRE 4 in every parameter). Range `> 0`.
     pub fd_min_magnitude: f64,
     /// Whether to compute covariance and confidence intervals at the end.
     pub compute_statistics: bool,

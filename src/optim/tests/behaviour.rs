@@ -8,8 +8,8 @@ use super::mgh::problems;
 use super::nist::{load, tight};
 use super::support::{lre, FnProblem};
 use crate::optim::{
-    minimize, Bounds, EvalFailure, IterationRecord, JacobianMethod, OptimError, Residuals,
-    Settings, Solver, Statistics, StatisticsUnavailable, Termination,
+    minimize, Bounds, EvalFailure, IterationRecord, JacobianMethod, Observer, OptimError,
+    Residuals, Settings, Solver, Statistics, StatisticsUnavailable, Termination,
 };
 
 fn rosenbrock(x: &[f64], f: &mut [f64]) -> Result<(), EvalFailure> {
@@ -149,20 +149,47 @@ fn failed_trial_points_shrink_the_trust_region() {
 }
 
 /// A small hole of failing points on the path does not stop the solve: the
-/// step is shrunk, the hole avoided, and the true optimum reached.
+/// step is shrunk, the hole avoided, and the true optimum reached. The hole
+/// is placed on the solver's own unobstructed path (around its first
+/// accepted iterate, radius a tenth of that first step), so the first trial
+/// fails, and the step cut to `¼·‖D s‖` ends well short of the hole.
+/// (Regression: a fixed hole at (0.5, 0.25) sits on Rosenbrock's valley
+/// floor, which a descent method cannot leave; the old test passed only
+/// while the first step was long enough to jump over it.)
 #[test]
 fn solver_steps_around_a_failing_region() {
+    let solver = Solver::new(tight()).unwrap();
+    let x0 = [-1.2, 1.0];
+    let clear = FnProblem {
+        n: 2,
+        m: 2,
+        f: |x: &[f64], f: &mut [f64]| rosenbrock(x, f),
+    };
+    let mut path: Vec<Vec<f64>> = Vec::new();
+    let mut obs = |r: &IterationRecord<'_>| path.push(r.x.to_vec());
+    solver
+        .minimize(
+            &clear,
+            &x0,
+            &Bounds::unbounded(2),
+            &mut obs as &mut dyn Observer,
+        )
+        .unwrap();
+    let (a, b) = (&path[0], &path[1]);
+    let centre = [b[0], b[1]];
+    let radius = 0.1 * ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
     let p = FnProblem {
         n: 2,
         m: 2,
-        f: |x: &[f64], f: &mut [f64]| {
-            if (x[0] - 0.5).powi(2) + (x[1] - 0.25).powi(2) < 0.01 {
+        f: move |x: &[f64], f: &mut [f64]| {
+            if (x[0] - centre[0]).powi(2) + (x[1] - centre[1]).powi(2) < radius * radius {
                 return Err(EvalFailure::new("hole"));
             }
             rosenbrock(x, f)
         },
     };
-    let rep = minimize(&p, &[-1.2, 1.0], &Bounds::unbounded(2), &tight()).unwrap();
+    let rep = minimize(&p, &x0, &Bounds::unbounded(2), &tight()).unwrap();
+    assert!(rep.evaluations.failed > 0, "the hole was not hit");
     assert!(rep.termination.is_converged(), "{:?}", rep.termination);
     assert!(
         lre(rep.x[0], 1.0) >= 6.0 && lre(rep.x[1], 1.0) >= 6.0,
@@ -475,14 +502,20 @@ fn statistics_unavailable_cases_are_reported() {
     };
     let rep = minimize(&p, &[0.3, 0.2], &Bounds::unbounded(2), &s).unwrap();
     assert!(rep.termination.is_converged(), "{:?}", rep.termination);
-    assert!(
-        matches!(
-            rep.statistics,
-            Statistics::Unavailable(StatisticsUnavailable::RankDeficient { rank: 1, n: 2 })
+    // The FD columns of this exactly rank-deficient J agree only up to the
+    // FD rounding error ε·|r|/h ≈ 1e-12 relative (steps 1e-3·|x_j| differ
+    // between the columns), which may leave R₂₂ just above the rank test's
+    // m·ε·|R₁₁|. Either outcome says "not identifiable": the reason, or
+    // standard errors beyond 1e9 (against x ≈ 0.1).
+    match &rep.statistics {
+        Statistics::Unavailable(StatisticsUnavailable::RankDeficient { rank: 1, n: 2 }) => {}
+        Statistics::Available(st) => assert!(
+            st.standard_errors.iter().all(|&se| se > 1e9),
+            "{:?}",
+            rep.statistics
         ),
-        "{:?}",
-        rep.statistics
-    );
+        other => panic!("{other:?}"),
+    }
 }
 
 /// Every convergence test except `absolute_conv_tol` is invariant to the

@@ -840,3 +840,22 @@ fn mgh_all_35_reach_a_listed_minimum() {
     assert!(sc >= 34, "central: {fc:?}");
     assert!(sf >= 34, "forward: {ff:?}");
 }
+
+/// The deck settings of `scripts/nist-decks` (`x_conv_tol` left at Dakota's
+/// 1e-5; forward differences, step 1e-7, `convergence_tolerance` 1e-10).
+/// Issue 3's target is ≥ 32 of the functions; the trigonometric function
+/// (26) may end in its local minimum.
+#[test]
+fn mgh_deck_settings() {
+    let tight = Settings {
+        convergence_tolerance: 1e-10,
+        fd_step: 1e-7,
+        max_iterations: 1000,
+        max_function_evaluations: 5000,
+        compute_statistics: false,
+        ..Settings::default()
+    };
+    let (s, m, failed) = run_all(&tight, false);
+    println!("deck settings: solved {s}/35, median evaluations {m}, not solved {failed:?}");
+    assert!(s >= 34, "{failed:?}");
+}

@@ -364,3 +364,36 @@ fn standard_errors_match_certified_standard_deviations() {
         );
     }
 }
+
+/// The settings of the decks of `scripts/nist-decks`, which leave
+/// `x_conv_tol` at Dakota's 1e-5 (the table in `docs/nist.md` runs the same
+/// decks through the binary and the real Dakota): `tight` =
+/// `convergence_tolerance 1e-10`, `fd_step_size 1e-7` forward, limits 1000 /
+/// 5000; `central` the same with central differences. Issue 3's targets:
+/// ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks). Regression guards for
+/// the three solver changes measured on this suite: the FD floor relative to
+/// the start (Hahn1 both starts), the component-wise x-convergence test
+/// (MGH09 start 1) and `Δ₀ = ‖D x₀‖` (BoxBOD start 1).
+#[test]
+fn nist_strd_deck_settings() {
+    let tight = Settings {
+        convergence_tolerance: 1e-10,
+        fd_step: 1e-7,
+        max_iterations: 1000,
+        max_function_evaluations: 5000,
+        ..Settings::default()
+    };
+    let central = Settings {
+        jacobian: JacobianMethod::CentralDifference,
+        ..tight.clone()
+    };
+    let (st, mt, ft) = run_all(&tight, false);
+    let (sc, mc, fc) = run_all(&central, false);
+    println!("tight (forward): solved {st}/54, median evaluations {mt}, failed {ft:?}");
+    println!("tight-central: solved {sc}/54, median evaluations {mc}, failed {fc:?}");
+    for case in ["Hahn1/1", "Hahn1/2", "MGH09/1", "BoxBOD/1"] {
+        assert!(!ft.iter().any(|f| f == case), "tight: {case} failed");
+    }
+    assert!(st >= 52, "tight: {ft:?}");
+    assert!(sc >= 52, "central: {fc:?}");
+}
