@@ -92,6 +92,9 @@ enum Stencil {
 
 /// Fill `jac` (column-major `m × n`) at `x` with residuals `r`. Returns the
 /// failure message if the Jacobian cannot be formed.
+// The arguments are the solver state the stencil needs; bundling them into a
+// struct for this one internal call would only rename them.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn jacobian<P: Residuals + ?Sized>(
     problem: &P,
     x: &[f64],
