@@ -37,7 +37,7 @@ use crate::config::{self, parse_config, Setup};
 use crate::dakota::params::{Evaluation, VarValue};
 use crate::dakota::results::{Responses, ResultsFormat};
 use crate::error::ConfigError;
-use crate::sim::run::execute;
+use crate::sim::run::{execute, Traces};
 
 /// How results are written (the deck's `results_format`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -231,10 +231,27 @@ impl Driver {
             Ok(o) => o,
             Err(e) => return Ok(Err(e.to_string())),
         };
-        let an = analyze(setup, &out.traces, &self.analysis)
-            .map_err(|e| SetupError::Analysis(e.to_string()))?;
+        self.values_from_traces(setup, &out.traces)
+    }
+
+    /// Response values from a finished run's traces: the analysis the responses need (arrival
+    /// picks only when a first-arrival response is listed, the phase measurement only when a
+    /// phase response is), then the values in order. `Err(reason)` is a physical failure.
+    pub fn values_from_traces(
+        &self,
+        setup: &Setup,
+        traces: &Traces,
+    ) -> Result<Result<Vec<f64>, String>, SetupError> {
+        let an = if self.names.iter().any(|n| !n.needs_phase()) {
+            Some(
+                analyze(setup, traces, &self.analysis)
+                    .map_err(|e| SetupError::Analysis(e.to_string()))?,
+            )
+        } else {
+            None
+        };
         let phase = if self.names.iter().any(|n| n.needs_phase()) {
-            match phase_at_source_frequency(setup, &out.traces, &self.analysis.phase_windows()) {
+            match phase_at_source_frequency(setup, traces, &self.analysis.phase_windows()) {
                 Ok(p) => Some(p),
                 // No propagating S (or P) at the source frequency for these inputs.
                 Err(e @ DispersionError::AboveCutoff { .. }) => return Ok(Err(e.to_string())),
@@ -245,7 +262,7 @@ impl Driver {
         };
         Ok(responses::evaluate(
             &self.names,
-            &an,
+            an.as_ref(),
             phase.as_ref(),
             &self.settings.targets,
         ))

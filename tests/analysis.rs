@@ -669,8 +669,8 @@ fn bad_input_gives_clear_errors_or_no_pick_status() {
         .iter()
         .all(|r| r.p.status == PickStatus::Picked));
     let names = [mlsm::analysis::responses::ResponseName::CS];
-    let e =
-        mlsm::analysis::responses::evaluate(&names, &an, None, &Default::default()).unwrap_err();
+    let e = mlsm::analysis::responses::evaluate(&names, Some(&an), None, &Default::default())
+        .unwrap_err();
     assert!(e.contains("no S velocity"), "{e}");
     // Traces shorter than the arrival window: the run stops before S reaches the far
     // receivers, which get the status `trace_too_short`, never a number.

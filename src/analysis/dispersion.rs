@@ -319,8 +319,12 @@ impl Branches {
         let g = self.grid.get_or_init(|| {
             let k = |i: usize| self.k_edge * i as f64 / BRANCH_GRID as f64;
             [
-                (1..=BRANCH_GRID).map(|i| self.omega(Wave::P, k(i))).collect(),
-                (1..=BRANCH_GRID).map(|i| self.omega(Wave::S, k(i))).collect(),
+                (1..=BRANCH_GRID)
+                    .map(|i| self.omega(Wave::P, k(i)))
+                    .collect(),
+                (1..=BRANCH_GRID)
+                    .map(|i| self.omega(Wave::S, k(i)))
+                    .collect(),
             ]
         });
         match wave {

@@ -152,10 +152,11 @@ pub fn count(names: &[ResponseName], counts: (usize, usize)) -> usize {
 }
 
 /// Evaluate the responses in order. `phase` is the phase measurement at the source frequency
-/// (needed only by the `*_phase*` names). `Err` names the first pick or fit that is missing.
+/// (needed only by the `*_phase*` names), `analysis` the arrival picks (needed by the
+/// others). `Err` names the first pick or fit that is missing.
 pub fn evaluate(
     names: &[ResponseName],
-    a: &Analysis,
+    analysis: Option<&Analysis>,
     phase: Option<&FrequencyResult>,
     t: &Targets,
 ) -> Result<Vec<f64>, String> {
@@ -182,6 +183,24 @@ pub fn evaluate(
         }
     };
     for n in names {
+        let phased = match n {
+            ResponseName::PsPhaseRatioResidual => {
+                Some((speed(Wave::P)? / speed(Wave::S)? - t.ratio) / t.ratio)
+            }
+            ResponseName::PsPhaseRatio => Some(speed(Wave::P)? / speed(Wave::S)?),
+            ResponseName::CPPhase => Some(speed(Wave::P)?),
+            ResponseName::CSPhase => Some(speed(Wave::S)?),
+            ResponseName::CPPhaseResidual => Some((speed(Wave::P)? - t.c_p) / t.c_p),
+            ResponseName::CSPhaseResidual => Some((speed(Wave::S)? - t.c_s) / t.c_s),
+            _ => None,
+        };
+        if let Some(v) = phased {
+            out.push(v);
+            continue;
+        }
+        let Some(a) = analysis else {
+            return Err("no arrival analysis of the run".into());
+        };
         match n {
             ResponseName::PsRatioResiduals | ResponseName::PsRatios => {
                 for r in &a.ratios_ps {
@@ -234,14 +253,7 @@ pub fn evaluate(
             }
             ResponseName::CPResidual => out.push((fit(&a.p, "P")? - t.c_p) / t.c_p),
             ResponseName::CSResidual => out.push((fit(&a.s, "S")? - t.c_s) / t.c_s),
-            ResponseName::PsPhaseRatioResidual => {
-                out.push((speed(Wave::P)? / speed(Wave::S)? - t.ratio) / t.ratio)
-            }
-            ResponseName::PsPhaseRatio => out.push(speed(Wave::P)? / speed(Wave::S)?),
-            ResponseName::CPPhase => out.push(speed(Wave::P)?),
-            ResponseName::CSPhase => out.push(speed(Wave::S)?),
-            ResponseName::CPPhaseResidual => out.push((speed(Wave::P)? - t.c_p) / t.c_p),
-            ResponseName::CSPhaseResidual => out.push((speed(Wave::S)? - t.c_s) / t.c_s),
+            _ => unreachable!("phase responses are handled above"),
         }
     }
     Ok(out)

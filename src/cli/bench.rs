@@ -97,7 +97,6 @@ pub fn run(a: BenchArgs) -> Result<()> {
 const OVERHEAD_BASE: &str = include_str!("../../dakota/copper.toml");
 
 fn driver_overhead(a: &BenchArgs) -> Result<()> {
-    use crate::analysis::{analyze, AnalysisSettings};
     use crate::dakota::params::parse_parameters;
     use crate::dakota::results::{write_results, Responses};
     use crate::driver::Driver;
@@ -114,7 +113,6 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
     ];
     let setup = driver.setup_at(&vals)?.map_err(anyhow::Error::msg)?;
     let out = crate::sim::run::execute(&setup, |_, _| {})?;
-    let settings = AnalysisSettings::from_setup(&setup).map_err(anyhow::Error::msg)?;
     let mut best = [f64::INFINITY; 6];
     for _ in 0..reps {
         let t = Instant::now();
@@ -131,20 +129,10 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
         let t4 = t.elapsed().as_secs_f64();
         drop(sim);
         let t = Instant::now();
-        let an = analyze(&s, &out.traces, &settings)?;
-        let phase = crate::analysis::dispersion::phase_at_source_frequency(
-            &s,
-            &out.traces,
-            &settings.phase_windows(),
-        )
-        .map_err(anyhow::Error::msg)?;
-        let values = crate::analysis::responses::evaluate(
-            &[crate::analysis::responses::ResponseName::PsPhaseRatioResidual],
-            &an,
-            Some(&phase),
-            &Default::default(),
-        )
-        .map_err(anyhow::Error::msg)?;
+        // What the driver does with a finished run (analysis, responses), exactly.
+        let values = d
+            .values_from_traces(&s, &out.traces)?
+            .map_err(anyhow::Error::msg)?;
         let t5 = t.elapsed().as_secs_f64();
         let t = Instant::now();
         let mut r = Responses::for_evaluation(&evals[0]);
