@@ -14,6 +14,7 @@
 //! Units: k in 1/mm, Ω in rad/µs, speeds in km/s.
 
 use nalgebra::{Complex, Matrix2, Matrix3, SymmetricEigen, Vector3};
+use rayon::prelude::*;
 
 use crate::lattice::DIRECTIONS;
 
@@ -198,14 +199,17 @@ impl LatticeParams {
         let b2 = (0.0, 2.0 * two_pi / (d * 3f64.sqrt()));
         let top = |kx: f64, ky: f64| self.frequencies(kx, ky)[2];
         let n = 48;
-        let mut cands: Vec<(f64, f64, f64)> = Vec::with_capacity(n * n + 3);
-        for a in 0..n {
-            for b in 0..n {
-                let (s, t) = (a as f64 / n as f64, b as f64 / n as f64);
-                let (kx, ky) = (s * b1.0 + t * b2.0, s * b1.1 + t * b2.1);
-                cands.push((top(kx, ky), kx, ky));
-            }
-        }
+        // The grid's rows in parallel, collected in order: the same numbers for any thread count.
+        let mut cands: Vec<(f64, f64, f64)> = (0..n)
+            .into_par_iter()
+            .flat_map_iter(|a| {
+                (0..n).map(move |b| {
+                    let (s, t) = (a as f64 / n as f64, b as f64 / n as f64);
+                    let (kx, ky) = (s * b1.0 + t * b2.0, s * b1.1 + t * b2.1);
+                    (top(kx, ky), kx, ky)
+                })
+            })
+            .collect();
         // M and K points.
         let m = (0.5 * b2.0, 0.5 * b2.1);
         let k = (two_pi / d * (2.0 / 3.0), 0.0);
@@ -213,23 +217,35 @@ impl LatticeParams {
         cands.push((top(k.0, k.1), k.0, k.1));
         cands.sort_by(|x, y| y.0.total_cmp(&x.0));
         let mut best = (cands[0].0, cands[0].1, cands[0].2);
-        for &(w0, kx0, ky0) in cands.iter().take(6) {
-            let (mut w, mut kx, mut ky) = (w0, kx0, ky0);
-            let mut step = two_pi / d / n as f64;
-            while step > 1e-13 / d {
-                let mut improved = false;
-                for (dx, dy) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
-                    let (tx, ty) = (kx + step * dx, ky + step * dy);
-                    let tw = top(tx, ty);
-                    if tw > w {
-                        (w, kx, ky) = (tw, tx, ty);
-                        improved = true;
+        // Pattern search from the six best candidates, in parallel; the best is then taken in
+        // candidate order, as a serial loop would, so the result is the same.
+        let refined: Vec<(f64, f64, f64)> = cands
+            .iter()
+            .take(6)
+            .copied()
+            .collect::<Vec<_>>()
+            .into_par_iter()
+            .map(|(w0, kx0, ky0)| {
+                let (mut w, mut kx, mut ky) = (w0, kx0, ky0);
+                let mut step = two_pi / d / n as f64;
+                while step > 1e-13 / d {
+                    let mut improved = false;
+                    for (dx, dy) in [(1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)] {
+                        let (tx, ty) = (kx + step * dx, ky + step * dy);
+                        let tw = top(tx, ty);
+                        if tw > w {
+                            (w, kx, ky) = (tw, tx, ty);
+                            improved = true;
+                        }
+                    }
+                    if !improved {
+                        step *= 0.5;
                     }
                 }
-                if !improved {
-                    step *= 0.5;
-                }
-            }
+                (w, kx, ky)
+            })
+            .collect();
+        for &(w, kx, ky) in &refined {
             if w > best.0 {
                 best = (w, kx, ky);
             }
