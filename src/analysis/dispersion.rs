@@ -54,7 +54,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::{wavelet_centre, AnalysisError};
-use crate::bloch::LatticeParams;
+use crate::bloch::{LatticeParams, Modes};
 use crate::config::{self, Setup};
 use crate::error::{ConfigError, PhysicalFailure};
 use crate::signal::{
@@ -333,8 +333,9 @@ impl Branches {
         }
     }
 
-    /// ω (rad/µs) of `wave` at wave number `k` (1/mm) along the direction.
-    pub fn omega(&self, wave: Wave, k: f64) -> f64 {
+    /// The three modes at wave number `k` (1/mm) along the direction and the index of the
+    /// P-like one: the mode whose displacement is most nearly parallel to k.
+    fn classified(&self, k: f64) -> (Modes, usize) {
         let (c, s) = (self.angle.cos(), self.angle.sin());
         let m = self.params.modes(k * c, k * s);
         let mut frac = [0.0f64; 3];
@@ -354,11 +355,26 @@ impl Branches {
                 p = j;
             }
         }
+        (m, p)
+    }
+
+    /// ω (rad/µs) of `wave` at wave number `k` (1/mm) along the direction.
+    pub fn omega(&self, wave: Wave, k: f64) -> f64 {
+        let (m, p) = self.classified(k);
         match wave {
             Wave::P => m.omega[p],
             // Ascending order: the first mode that is not P is the lower of the other two.
             Wave::S => m.omega[if p == 0 { 1 } else { 0 }],
         }
+    }
+
+    /// The two non-P frequencies (rad/µs) at `k`, ascending: the lower S branch and the
+    /// upper (optical) one.
+    pub fn non_p_omegas(&self, k: f64) -> [f64; 2] {
+        let (m, p) = self.classified(k);
+        let mut o = (0..3).filter(|&j| j != p).map(|j| m.omega[j]);
+        let (a, b) = (o.next().unwrap_or(f64::NAN), o.next().unwrap_or(f64::NAN));
+        [a.min(b), a.max(b)]
     }
 
     /// Largest ω on the grid from 0 to the zone edge (rad/µs) and the grid index it is at.

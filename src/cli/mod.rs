@@ -97,24 +97,14 @@ impl ConfigSource {
 
     /// Read, override and validate. Defaults to the paper preset when neither is given.
     pub fn load(&self, default_preset: &str) -> Result<Setup> {
-        let (text, name) = match (&self.config, &self.preset) {
-            (Some(path), _) => {
-                let text = std::fs::read_to_string(path).map_err(|e| {
-                    InputError(format!("cannot read config {}: {e}", path.display()))
-                })?;
-                (text, path.display().to_string())
-            }
-            (None, Some(p)) => (
-                config::preset_text(p).map_err(input)?.to_string(),
-                format!("preset {p}"),
-            ),
-            (None, None) => (
-                config::preset_text(default_preset)
-                    .map_err(input)?
-                    .to_string(),
-                format!("preset {default_preset}"),
-            ),
+        let text = match (&self.config, &self.preset) {
+            (Some(path), _) => std::fs::read_to_string(path)
+                .map_err(|e| InputError(format!("cannot read config {}: {e}", path.display())))?,
+            (None, p) => config::preset_text(p.as_deref().unwrap_or(default_preset))
+                .map_err(input)?
+                .to_string(),
         };
+        let name = self.display_name(default_preset);
         config::load(&text, &name, &self.overrides).map_err(input)
     }
 }

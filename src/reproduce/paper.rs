@@ -389,30 +389,7 @@ pub fn bloch_phase_speeds(
 ) -> (Option<f64>, Option<f64>) {
     let br = Branches::new(params, angle);
     let p = br.k_of(Wave::P, omega).map(|k| omega / k);
-    let (c, s) = (angle.cos(), angle.sin());
-    // The two non-P frequencies at k, ascending.
-    let non_p = |k: f64| -> [f64; 2] {
-        let m = params.modes(k * c, k * s);
-        let mut frac = [0.0f64; 3];
-        for j in 0..3 {
-            let (ux, uy) = (m.vectors[(0, j)], m.vectors[(1, j)]);
-            let along = ux * c + uy * s;
-            let tot = ux.norm_sqr() + uy.norm_sqr();
-            frac[j] = if tot > 0.0 {
-                along.norm_sqr() / tot
-            } else {
-                0.0
-            };
-        }
-        let mut ip = 0;
-        for j in 1..3 {
-            if frac[j] > frac[ip] {
-                ip = j;
-            }
-        }
-        let o: Vec<f64> = (0..3).filter(|&j| j != ip).map(|j| m.omega[j]).collect();
-        [o[0].min(o[1]), o[0].max(o[1])]
-    };
+    let non_p = |k: f64| br.non_p_omegas(k);
     const N: usize = 2000;
     let kmax = br.k_edge;
     let mut prev = non_p(kmax * 1e-6);
