@@ -5,6 +5,7 @@
 //! `.venv/bin/dakota` at the repository root). When it is missing they print a message and
 //! pass, unless `MLSM_REQUIRE_DAKOTA=1`, in which case they fail.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -58,7 +59,12 @@ fn require_dakota(test: &str) -> Option<PathBuf> {
             std::env::var("MLSM_REQUIRE_DAKOTA").as_deref() != Ok("1"),
             "{test}: MLSM_REQUIRE_DAKOTA=1 but Dakota was not found (scripts/install-dakota)"
         );
-        println!("{test}: SKIPPED: Dakota not found (scripts/install-dakota installs it)");
+        // Straight to the stderr stream: the test harness captures `println!`/`eprintln!` of a
+        // passing test, and a skip must be visible.
+        let _ = writeln!(
+            std::io::stderr(),
+            "{test}: SKIPPED: Dakota not found (scripts/install-dakota installs it)"
+        );
     }
     d
 }

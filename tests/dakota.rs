@@ -4,6 +4,7 @@
 //! Tests that need Dakota fail when `MLSM_REQUIRE_DAKOTA=1` (CI) and Dakota is missing;
 //! otherwise they print a message and return.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -38,7 +39,8 @@ fn require_dakota(test: &str) -> Option<PathBuf> {
             panic!("{test}: Dakota is required (MLSM_REQUIRE_DAKOTA=1) but was not found; run scripts/install-dakota")
         }
         None => {
-            eprintln!("SKIPPED {test}: Dakota not found (run scripts/install-dakota, or set MLSM_REQUIRE_DAKOTA=1 to make this a failure)");
+            // Straight to the stderr stream: the harness captures `eprintln!` of passing tests.
+            let _ = writeln!(std::io::stderr(), "SKIPPED {test}: Dakota not found (run scripts/install-dakota, or set MLSM_REQUIRE_DAKOTA=1 to make this a failure)");
             None
         }
     }
