@@ -29,6 +29,7 @@ const FIGURES: &[&str] = &[
     "fig13_fem_snapshot",
     "fig14_fem_trace",
     "fem_convergence",
+    "fem_refinement",
     "fig15_dispersion",
     "fig04_cosine",
     "fig05_ricker",

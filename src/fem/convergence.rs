@@ -12,7 +12,7 @@
 
 use std::f64::consts::PI;
 
-use super::{FemError, FemModel, FemSimulation};
+use super::{Continuum, FemError, FemModel, FemSimulation};
 use crate::bloch::LatticeParams;
 use crate::lattice::{Domain, EdgeCondition, Lattice, SQRT3_2};
 
@@ -21,7 +21,7 @@ use crate::lattice::{Domain, EdgeCondition, Lattice, SQRT3_2};
 pub enum WaveMode {
     /// Longitudinal, c_P = √((λ + 2µ)/ρ).
     P,
-    /// Transverse, c_S = √(µ/ρ).
+    /// Transverse, c_S = √((µ + η)/ρ) (η = 0 for the relaxed continuum).
     S,
 }
 
@@ -50,9 +50,11 @@ const MAX_COLUMNS: usize = 2048;
 
 /// Refinement study of the standing `mode` wave on meshes of `columns[i]` columns (even,
 /// ascending, ≥ 4). The box side is L = `columns[0]`·d with d = `params.d`; Kn, Ks and the cell density
-/// ρ = params.mass/(√3 d²/2) are kept at every level. Returns the (h, error, rate) table.
+/// ρ = params.mass/(√3 d²/2) are kept at every level, with the material of `continuum`.
+/// Returns the (h, error, rate) table.
 pub fn standing_wave_convergence(
     params: &LatticeParams,
+    continuum: Continuum,
     mode: WaveMode,
     columns: &[usize],
 ) -> Result<Vec<ConvergenceRow>, FemError> {
@@ -90,7 +92,11 @@ pub fn standing_wave_convergence(
             mass: rho * 3f64.sqrt() * 0.5 * d * d,
             ..*params
         };
-        let model = FemModel::new(Lattice::new(d, Domain::Periodic { nx: n, ny: n }), &level)?;
+        let model = FemModel::new(
+            Lattice::new(d, Domain::Periodic { nx: n, ny: n }),
+            &level,
+            continuum,
+        )?;
         let (cp, cs) = model.continuum_speeds();
         let omega = kk
             * match mode {

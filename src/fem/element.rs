@@ -3,11 +3,21 @@
 //!
 //! Shape-function gradients of a triangle with CCW vertices x₀, x₁, x₂ and area A (mm²):
 //! `∇N_i = (y_j − y_k, x_k − x_j) / (2A)` for (i, j, k) cyclic (1/mm). With the 2D Lamé
-//! constants λ, µ (kN/mm, unit thickness included) the strain energy `A(½λ(tr ε)² + µ ε:ε)`
-//! gives the 2×2 blocks
+//! constants λ, µ and the rotation modulus η (kN/mm, unit thickness included) the energy
+//! `A(½λ(tr ε)² + µ ε:ε + ½η w²)`, w = ∂_x u_y − ∂_y u_x, gives the 2×2 blocks
 //! ```text
-//! K_ij^{ab} = A [ λ ∂_a N_i ∂_b N_j + µ ( δ_ab ∇N_i·∇N_j + ∂_b N_i ∂_a N_j ) ]   (kN/mm)
+//! K_ij^{ab} = A [ λ ∂_a N_i ∂_b N_j + µ ( δ_ab ∇N_i·∇N_j + ∂_b N_i ∂_a N_j ) + η c_i^a c_j^b ]
 //! ```
+//! (kN/mm) with c_i = (−∂_y N_i, ∂_x N_i), so that w = Σ_i c_i·u_i. η = 0 is plane elasticity.
+//!
+//! # The two continua of the lattice ([`Continuum`])
+//! Cauchy–Born on the three bond directions n (cell area √3 d²/2): the normal springs store
+//! (Kn/√3)Σ(n·εn)² and the shear springs (Ks/√3)(3/2 |∇u − θ·J|² − Σ(n·εn)²) per unit area,
+//! with Σ(n·εn)² = 3/8 ((tr ε)² + 2 ε:ε). When the node rotation θ follows the rigid rotation
+//! w/2 (the relaxed limit, I → 0 or Ω ≪ Ω_r) the antisymmetric part cancels and λ, µ are Eqs.
+//! 66–67. When θ stays 0 (the frozen limit, the paper's classical I → ∞ LSM) the shear springs
+//! also resist the rigid rotation: ½η w² with η = √3 Ks/2, so that a shear wave sees
+//! µ + η = √3 (Kn + 3Ks)/4 — the frozen c_S of physics.md.
 //! Every triangle of the lattice is one of the six "wedges" of a node: wedge `e` has the node
 //! at the origin and its neighbours along directions `e` and `e + 1` (60° apart, CCW). Because
 //! the element rows sum to zero (a rigid translation strains nothing), the force on a node is
@@ -35,6 +45,48 @@ pub fn lame(kn: f64, ks: f64) -> (f64, f64) {
     (s * (kn - ks), s * (kn + ks))
 }
 
+/// Which long-wave continuum of the lattice the FEM discretises (module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Continuum {
+    /// Plane elasticity with Eqs. 66–67: the LSM with its rotation relaxed, c_S = √(µ/ρ).
+    Relaxed,
+    /// Eqs. 66–67 plus the rotation modulus η = √3 Ks/2: the LSM with θ frozen (I → ∞),
+    /// c_S = √((µ + η)/ρ).
+    FrozenRotation,
+}
+
+impl Continuum {
+    /// A short label for reports.
+    pub fn label(self) -> &'static str {
+        match self {
+            Continuum::Relaxed => "Eqs. 66-67 (relaxed rotation)",
+            Continuum::FrozenRotation => "Eqs. 66-67 + frozen-rotation modulus",
+        }
+    }
+}
+
+/// The FEM's material constants (kN/mm, unit thickness included).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// 2D Lamé constants (kN/mm).
+    pub lambda: f64,
+    pub mu: f64,
+    /// Rotation modulus η (kN/mm): energy ½η(∂_x u_y − ∂_y u_x)² per unit area.
+    pub eta: f64,
+}
+
+impl Material {
+    /// The continuum of a lattice with springs Kn, Ks (kN/mm).
+    pub fn of_lattice(kn: f64, ks: f64, continuum: Continuum) -> Material {
+        let (lambda, mu) = lame(kn, ks);
+        let eta = match continuum {
+            Continuum::Relaxed => 0.0,
+            Continuum::FrozenRotation => 0.5 * 3f64.sqrt() * ks,
+        };
+        Material { lambda, mu, eta }
+    }
+}
+
 /// Shape-function gradients (1/mm) and area (mm²) of a triangle with CCW vertices (mm).
 pub(crate) fn shape_gradients(x: [[f64; 2]; 3]) -> ([[f64; 2]; 3], f64) {
     let two_a =
@@ -48,17 +100,22 @@ pub(crate) fn shape_gradients(x: [[f64; 2]; 3]) -> ([[f64; 2]; 3], f64) {
 }
 
 /// All nine 2×2 blocks `K[i][j]` of the P1 element stiffness (kN/mm).
-pub(crate) fn element_stiffness(x: [[f64; 2]; 3], lambda: f64, mu: f64) -> [[Block; 3]; 3] {
+pub(crate) fn element_stiffness(x: [[f64; 2]; 3], mat: &Material) -> [[Block; 3]; 3] {
     let (g, area) = shape_gradients(x);
+    let Material { lambda, mu, eta } = *mat;
+    let curl = |i: usize| [-g[i][1], g[i][0]];
     let mut k = [[[[0.0; 2]; 2]; 3]; 3];
     for i in 0..3 {
         for j in 0..3 {
             let dot = g[i][0] * g[j][0] + g[i][1] * g[j][1];
+            let (ci, cj) = (curl(i), curl(j));
             for a in 0..2 {
                 for b in 0..2 {
                     let delta = if a == b { dot } else { 0.0 };
-                    k[i][j][a][b] =
-                        area * (lambda * g[i][a] * g[j][b] + mu * (delta + g[i][b] * g[j][a]));
+                    k[i][j][a][b] = area
+                        * (lambda * g[i][a] * g[j][b]
+                            + mu * (delta + g[i][b] * g[j][a])
+                            + eta * ci[a] * cj[b]);
                 }
             }
         }
@@ -74,9 +131,9 @@ pub(crate) fn wedge_vertices(d: f64, e: usize) -> [[f64; 2]; 3] {
 }
 
 /// The stencils for all 64 wedge masks (bit `e` set when wedge `e` is a mesh triangle).
-pub(crate) fn stencil_table(d: f64, lambda: f64, mu: f64) -> Vec<Stencil> {
+pub(crate) fn stencil_table(d: f64, mat: &Material) -> Vec<Stencil> {
     let wedge_k: Vec<[[Block; 3]; 3]> = (0..6)
-        .map(|e| element_stiffness(wedge_vertices(d, e), lambda, mu))
+        .map(|e| element_stiffness(wedge_vertices(d, e), mat))
         .collect();
     (0..64u32)
         .map(|mask| {
@@ -104,8 +161,8 @@ pub(crate) fn stencil_table(d: f64, lambda: f64, mu: f64) -> Vec<Stencil> {
 /// The largest eigenvalue (kN/mm) of the 6×6 stiffness of one lattice triangle. With the
 /// element's own lumped mass m/6 per vertex this bounds Ω_max² of any mesh made of such
 /// triangles (Irons' element eigenvalue theorem): uᵀKu = Σ_e u_eᵀK_e u_e ≤ λ_e Σ_e u_eᵀM_e u_e.
-pub(crate) fn element_max_eigenvalue(d: f64, lambda: f64, mu: f64) -> f64 {
-    let k = element_stiffness(wedge_vertices(d, 0), lambda, mu);
+pub(crate) fn element_max_eigenvalue(d: f64, mat: &Material) -> f64 {
+    let k = element_stiffness(wedge_vertices(d, 0), mat);
     let mut m = SMatrix::<f64, 6, 6>::zeros();
     for i in 0..3 {
         for j in 0..3 {

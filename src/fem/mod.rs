@@ -8,7 +8,10 @@
 //! - Material: plane elasticity with the 2D Lamé constants of paper Eqs. 66–67,
 //!   λ = √3 (Kn − Ks)/4, µ = √3 (Kn + Ks)/4 (kN/mm: force per length at unit thickness,
 //!   1 GPa·m = 1000 kN/mm as in physics.md), and the cell density ρ_cell = m/(√3 d²/2)
-//!   (mg/mm²).
+//!   (mg/mm²): [`Continuum::Relaxed`], the LSM with its rotation relaxed. With
+//!   [`Continuum::FrozenRotation`] the energy gains ½η(∂_x u_y − ∂_y u_x)², η = √3 Ks/2: the
+//!   Cauchy–Born continuum of the lattice with θ held at 0 (the classical, I → ∞ LSM), whose
+//!   c_S is the frozen one ([`element`] derives it).
 //! - Lumped mass: ρ_cell × (area of the incident triangles)/3, i.e. m at an interior node and
 //!   m·(triangles)/6 on the boundary.
 //! - Stiffness: a per-node gather, not a global sparse matrix. On this mesh a node couples only
@@ -28,7 +31,7 @@
 //!
 //! # Relation to the lattice
 //! Long waves travel at c_P = √((λ + 2µ)/ρ) and c_S = √(µ/ρ), the LSM's c_P and its *relaxed*
-//! c_S (physics.md). With Ks = 0 the interior P1 stencil equals the central-spring lattice
+//! c_S (physics.md); with the frozen-rotation material c_S = √((µ + η)/ρ), the LSM's frozen c_S. With Ks = 0 the interior P1 stencil equals the central-spring lattice
 //! stiffness exactly (each triangle acts as three springs Kn/2 along its edges); on a free
 //! edge a bond belongs to one triangle only, so the FEM edge is half as stiff as the LSM's.
 //! The FEM has no rotational degree of freedom: traces and snapshots report in θ's place the
@@ -49,7 +52,7 @@ use std::time::Instant;
 use thiserror::Error;
 
 pub use convergence::{standing_wave_convergence, ConvergenceRow, WaveMode};
-pub use element::{lame, Block, Stencil};
+pub use element::{lame, Block, Continuum, Material, Stencil};
 pub use model::FemModel;
 pub use stepper::FemSimulation;
 
@@ -93,7 +96,8 @@ pub enum FemError {
 /// How often (steps) the whole state is checked for non-finite values.
 const FINITE_CHECK_EVERY: u64 = 256;
 
-/// Run the FEM counterpart of [`crate::sim::run::execute`] for `setup`: the same lattice
+/// Run the FEM counterpart of [`crate::sim::run::execute`] for `setup`, discretising
+/// `continuum` (the LSM's relaxed or frozen-rotation limit): the same lattice
 /// nodes, Kn, Ks, m, edge condition, ζ, Δt, steps, source, receivers (same sample times) and
 /// snapshot times, so its [`RunOutput`] compares directly with the LSM's. Trace and snapshot
 /// θ hold the FEM's nodal rotation (see the module docs). `progress(done, total)` is called
@@ -103,10 +107,11 @@ const FINITE_CHECK_EVERY: u64 = 256;
 /// number of mesh edges, `stats.simd` is `"fem-scalar"`.
 pub fn execute_fem(
     setup: &Setup,
+    continuum: Continuum,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<RunOutput, FemError> {
     let t_start = Instant::now();
-    let model = FemModel::new(setup.lattice.clone(), &setup.params)?;
+    let model = FemModel::new(setup.lattice.clone(), &setup.params, continuum)?;
     for r in &setup.receivers {
         if model.nodal_mass(r.node) <= 0.0 {
             return Err(FemError::DetachedNode {
@@ -210,7 +215,7 @@ pub fn execute_fem(
 /// The FEM's bound Ω_bound (rad/µs) on the largest eigenfrequency of any mesh of lattice
 /// triangles with these parameters (it does not depend on the mesh), so a caller can choose
 /// one Δt ≤ 2/Ω_bound valid for both the LSM and the FEM before running either.
-pub fn fem_omega_max_bound(params: &LatticeParams) -> f64 {
-    let (lambda, mu) = lame(params.kn, params.ks);
-    (element::element_max_eigenvalue(params.d, lambda, mu) * 6.0 / params.mass).sqrt()
+pub fn fem_omega_max_bound(params: &LatticeParams, continuum: Continuum) -> f64 {
+    let mat = Material::of_lattice(params.kn, params.ks, continuum);
+    (element::element_max_eigenvalue(params.d, &mat) * 6.0 / params.mass).sqrt()
 }

@@ -4,7 +4,9 @@
 
 use nalgebra::{Complex, Matrix2};
 
-use super::element::{lame, shape_gradients, stencil_table, wedge_vertices, Stencil};
+use super::element::{
+    shape_gradients, stencil_table, wedge_vertices, Continuum, Material, Stencil,
+};
 use super::FemError;
 use crate::bloch::LatticeParams;
 use crate::lattice::{Lattice, DIRECTIONS, FULL_MASK};
@@ -24,9 +26,9 @@ pub struct FemModel {
     /// Spacing d (mm) and the node mass m of a full cell (mg).
     d: f64,
     cell_mass: f64,
-    /// 2D Lamé constants (kN/mm).
-    lambda: f64,
-    mu: f64,
+    /// Material constants (kN/mm) and the continuum they come from.
+    material: Material,
+    continuum: Continuum,
     /// Per padded index: wedge mask.
     pub(crate) wedges: Vec<u8>,
     /// Per padded index: lumped mass (mg).
@@ -49,7 +51,14 @@ impl FemModel {
     /// lumped mass ρ_cell·(area of the incident triangles)/3 is m at an interior node and
     /// m·(triangles)/6 at a boundary node. A node in no triangle has no mass and no stiffness;
     /// it is held at rest.
-    pub fn new(lattice: Lattice, params: &LatticeParams) -> Result<FemModel, FemError> {
+    ///
+    /// `continuum` chooses the material: Eqs. 66–67 alone, or with the frozen-rotation
+    /// modulus η = √3 Ks/2 ([`Continuum`]).
+    pub fn new(
+        lattice: Lattice,
+        params: &LatticeParams,
+        continuum: Continuum,
+    ) -> Result<FemModel, FemError> {
         let check = |name: &'static str, v: f64, ok: bool, allowed: &'static str| {
             if v.is_finite() && ok {
                 Ok(())
@@ -73,7 +82,7 @@ impl FemModel {
                 allowed: "the spacing of the lattice the model is built on",
             });
         }
-        let (lambda, mu) = lame(kn, ks);
+        let material = Material::of_lattice(kn, ks, continuum);
         let total = lattice.exists.len();
         let mut wedges = vec![0u8; total];
         if lattice.periodic {
@@ -107,15 +116,15 @@ impl FemModel {
             *g = shape_gradients(wedge_vertices(d, e)).0;
         }
         // The element's lumped mass is m/6 per vertex (ρ_cell · (√3 d²/4) / 3).
-        let omega_bound = super::fem_omega_max_bound(params);
+        let omega_bound = super::fem_omega_max_bound(params, continuum);
         Ok(FemModel {
             offsets: [lattice.offsets(false), lattice.offsets(true)],
-            table: stencil_table(d, lambda, mu),
+            table: stencil_table(d, &material),
             lattice,
             d,
             cell_mass: m,
-            lambda,
-            mu,
+            material,
+            continuum,
             wedges,
             mass,
             grads,
@@ -131,7 +140,17 @@ impl FemModel {
 
     /// 2D Lamé constants (λ, µ) in kN/mm (Eqs. 66–67).
     pub fn lame(&self) -> (f64, f64) {
-        (self.lambda, self.mu)
+        (self.material.lambda, self.material.mu)
+    }
+
+    /// The material constants (λ, µ, η) in kN/mm.
+    pub fn material(&self) -> Material {
+        self.material
+    }
+
+    /// The continuum the model discretises.
+    pub fn continuum(&self) -> Continuum {
+        self.continuum
     }
 
     /// Cell density ρ_cell = m / (√3 d²/2) (mg/mm², unit thickness).
@@ -139,12 +158,13 @@ impl FemModel {
         self.cell_mass / (3f64.sqrt() * 0.5 * self.d * self.d)
     }
 
-    /// Continuum speeds (c_P, c_S) = (√((λ + 2µ)/ρ), √(µ/ρ)) in km/s.
+    /// Continuum speeds (c_P, c_S) = (√((λ + 2µ)/ρ), √((µ + η)/ρ)) in km/s.
     pub fn continuum_speeds(&self) -> (f64, f64) {
         let rho = self.density();
+        let Material { lambda, mu, eta } = self.material;
         (
-            ((self.lambda + 2.0 * self.mu) / rho).sqrt(),
-            (self.mu / rho).sqrt(),
+            ((lambda + 2.0 * mu) / rho).sqrt(),
+            ((mu + eta) / rho).sqrt(),
         )
     }
 
@@ -256,14 +276,16 @@ impl FemModel {
 
     /// Stress `[σ_xx, σ_yy, σ_xy]` (kN/mm, i.e. force per length at unit thickness;
     /// ÷ 1000 for GPa at the 1 m thickness of physics.md) from a displacement gradient:
-    /// σ = λ tr ε I + 2µ ε.
+    /// the symmetric part σ = λ tr ε I + 2µ ε (with η > 0 the antisymmetric part
+    /// ±η(∂_x u_y − ∂_y u_x) is left out).
     pub(crate) fn stress_of(&self, g: [[f64; 2]; 2]) -> [f64; 3] {
         let (exx, eyy, exy) = (g[0][0], g[1][1], 0.5 * (g[0][1] + g[1][0]));
         let tr = exx + eyy;
+        let Material { lambda, mu, .. } = self.material;
         [
-            self.lambda * tr + 2.0 * self.mu * exx,
-            self.lambda * tr + 2.0 * self.mu * eyy,
-            2.0 * self.mu * exy,
+            lambda * tr + 2.0 * mu * exx,
+            lambda * tr + 2.0 * mu * eyy,
+            2.0 * mu * exy,
         ]
     }
 

@@ -26,7 +26,7 @@ fn params(ks: f64) -> LatticeParams {
 }
 
 fn model(domain: Domain, ks: f64) -> FemModel {
-    FemModel::new(Lattice::new(D, domain), &params(ks)).unwrap()
+    FemModel::new(Lattice::new(D, domain), &params(ks), Continuum::Relaxed).unwrap()
 }
 
 fn half_disc(radius: f64) -> Domain {
@@ -208,6 +208,41 @@ fn long_wave_speeds_are_the_continuum_and_lsm_relaxed_speeds() {
 }
 
 #[test]
+fn frozen_rotation_long_wave_speeds_are_the_lsm_frozen_speeds() {
+    // The rotation modulus η = √3 Ks/2 (Cauchy–Born with θ = 0) must reproduce the frozen
+    // lattice's Bloch long waves, c_S² = 3(Kn + 3Ks)d²/(8m), and leave c_P alone.
+    let p = params(KS);
+    let fm = FemModel::new(
+        Lattice::new(D, Domain::Periodic { nx: 6, ny: 6 }),
+        &p,
+        Continuum::FrozenRotation,
+    )
+    .unwrap();
+    let (cp, cs) = fm.continuum_speeds();
+    assert!((cs * cs - 3.0 * (KN + 3.0 * KS) * D * D / (8.0 * M)).abs() < 1e-12 * cs * cs);
+    for i in 0..12 {
+        let angle = i as f64 * std::f64::consts::PI / 12.0 + 0.01;
+        let (fp, fs) = fm.long_wave_speeds(angle);
+        let lsm = p.long_wave(angle);
+        assert!((fp - lsm.c_p).abs() <= 1e-8 * cp, "{fp} vs LSM {}", lsm.c_p);
+        assert!(
+            (fs - lsm.c_s_frozen).abs() <= 1e-8 * cs,
+            "angle {angle}: {fs} vs LSM frozen {}",
+            lsm.c_s_frozen
+        );
+        assert!((fp - cp).abs() <= 1e-8 * cp && (fs - cs).abs() <= 1e-8 * cs);
+    }
+    // The material: Eqs. 66–67 plus η.
+    let mat = fm.material();
+    assert_eq!((mat.lambda, mat.mu), lame(KN, KS));
+    assert!((mat.eta - 0.5 * 3f64.sqrt() * KS).abs() < 1e-9);
+    assert_eq!(
+        model(Domain::Periodic { nx: 6, ny: 6 }, KS).material().eta,
+        0.0
+    );
+}
+
+#[test]
 fn with_ks_zero_the_interior_stencil_is_the_central_spring_lattice() {
     let fm = model(half_disc(1.0), 0.0);
     let lat = fm.lattice().clone();
@@ -258,13 +293,19 @@ fn with_ks_zero_the_interior_stencil_is_the_central_spring_lattice() {
 fn stability_bound_holds_and_unstable_steps_are_refused() {
     // Closed form: λ_max(K_e) = √3 max(λ + µ, µ), so Ω_bound² = 9 Kn/m (Ks ≤ Kn) or
     // 4.5 (Kn + Ks)/m (Ks > Kn). Computed by a 6×6 eigen-solve: rounding ~1e-15.
-    for (ks, expect) in [
-        (KS, (9.0 * KN / M).sqrt()),
-        (0.0, (9.0 * KN / M).sqrt()),
-        (1.5 * KN, (4.5 * 2.5 * KN / M).sqrt()),
+    // The frozen-rotation material has no closed form here; its bound is checked against the
+    // same dense solve.
+    let relaxed = Continuum::Relaxed;
+    for (ks, continuum, expect) in [
+        (KS, relaxed, Some((9.0 * KN / M).sqrt())),
+        (0.0, relaxed, Some((9.0 * KN / M).sqrt())),
+        (1.5 * KN, relaxed, Some((4.5 * 2.5 * KN / M).sqrt())),
+        (KS, Continuum::FrozenRotation, None),
     ] {
-        let fm = model(half_disc(0.5), ks);
-        assert!((fm.omega_max_bound() - expect).abs() <= 1e-12 * expect);
+        let fm = FemModel::new(Lattice::new(D, half_disc(0.5)), &params(ks), continuum).unwrap();
+        if let Some(expect) = expect {
+            assert!((fm.omega_max_bound() - expect).abs() <= 1e-12 * expect);
+        }
         // Dense eigen-solve of M^{-1/2} K M^{-1/2} on this small free mesh: the true Ω_max.
         let lat = fm.lattice().clone();
         let n = lat.nodes.len();
@@ -302,7 +343,7 @@ fn stability_bound_holds_and_unstable_steps_are_refused() {
             })
             .fold(0.0, f64::max);
         eprintln!(
-            "ks = {ks}: Ω bound {:.4}, dense Ω_max {exact:.4}, power {power:.4}, interior Bloch max ≈ {interior:.4} rad/µs",
+            "ks = {ks}, {continuum:?}: Ω bound {:.4}, dense Ω_max {exact:.4}, power {power:.4}, interior Bloch max ≈ {interior:.4} rad/µs",
             fm.omega_max_bound()
         );
         assert!(exact <= fm.omega_max_bound() * (1.0 + 1e-12));
@@ -326,6 +367,7 @@ fn stability_bound_holds_and_unstable_steps_are_refused() {
                 mass: bad,
                 ..params(KS)
             },
+            Continuum::Relaxed,
         );
         assert!(matches!(
             e,
@@ -387,7 +429,7 @@ fn energy_run(edge: EdgeCondition, dt: f64, steps: usize) -> (f64, f64) {
 
 #[test]
 fn leapfrog_invariant_is_conserved_over_100k_steps() {
-    let om = fem_omega_max_bound(&params(KS));
+    let om = fem_omega_max_bound(&params(KS), Continuum::Relaxed);
     for edge in [EdgeCondition::Free, EdgeCondition::Fixed] {
         let dt = 0.01;
         let (dev, band) = energy_run(edge, dt, 100_000);
@@ -405,11 +447,16 @@ fn leapfrog_invariant_is_conserved_over_100k_steps() {
 
 #[test]
 fn standing_wave_converges_at_second_order() {
-    for mode in [WaveMode::P, WaveMode::S] {
-        let rows = standing_wave_convergence(&params(KS), mode, &[8, 16, 32, 64]).unwrap();
+    for (continuum, mode) in [
+        (Continuum::Relaxed, WaveMode::P),
+        (Continuum::Relaxed, WaveMode::S),
+        (Continuum::FrozenRotation, WaveMode::S),
+    ] {
+        let rows =
+            standing_wave_convergence(&params(KS), continuum, mode, &[8, 16, 32, 64]).unwrap();
         for r in &rows {
             eprintln!(
-                "{mode:?}: n = {:3}, h = {:.5} mm, Δt = {:.6} µs, steps {:4}, error {:.4e}, rate {:?}",
+                "{continuum:?} {mode:?}: n = {:3}, h = {:.5} mm, Δt = {:.6} µs, steps {:4}, error {:.4e}, rate {:?}",
                 r.columns, r.h, r.dt, r.steps, r.error, r.rate
             );
         }
@@ -427,10 +474,10 @@ fn standing_wave_converges_at_second_order() {
         assert!(rows[3].error < 1e-2 && rows[0].error > rows[3].error);
     }
     assert!(matches!(
-        standing_wave_convergence(&params(KS), WaveMode::P, &[8, 7]),
+        standing_wave_convergence(&params(KS), Continuum::Relaxed, WaveMode::P, &[8, 7]),
         Err(FemError::InvalidStudy { .. })
     ));
-    assert!(standing_wave_convergence(&params(KS), WaveMode::P, &[]).is_err());
+    assert!(standing_wave_convergence(&params(KS), Continuum::Relaxed, WaveMode::P, &[]).is_err());
 }
 
 #[test]
@@ -513,7 +560,7 @@ fn with_ks_zero_fem_and_lsm_runs_agree_in_a_periodic_box() {
         energy_samples = 0
     "#;
     let setup = crate::config::load(text, "test", &[]).unwrap();
-    let fem = execute_fem(&setup, |_, _| {}).unwrap();
+    let fem = execute_fem(&setup, Continuum::Relaxed, |_, _| {}).unwrap();
     let lsm = crate::sim::run::execute(&setup, |_, _| {}).unwrap();
     assert_eq!(fem.traces.times, lsm.traces.times);
     assert_eq!(fem.traces.data.len(), lsm.traces.data.len());
@@ -553,7 +600,7 @@ fn half_disc_run_records_like_the_lsm_and_holds_fixed_edges() {
         ],
     )
     .unwrap();
-    let fem = execute_fem(&setup, |_, _| {}).unwrap();
+    let fem = execute_fem(&setup, Continuum::Relaxed, |_, _| {}).unwrap();
     let lsm = crate::sim::run::execute(&setup, |_, _| {}).unwrap();
     assert_eq!(fem.traces.times, lsm.traces.times);
     assert_eq!(fem.traces.receivers, lsm.traces.receivers);
@@ -575,7 +622,10 @@ fn half_disc_run_records_like_the_lsm_and_holds_fixed_edges() {
         }
     }
     assert!(snap.uy.iter().any(|&v| v != 0.0));
-    assert_eq!(fem.stats.dt_crit, 2.0 / fem_omega_max_bound(&setup.params));
+    assert_eq!(
+        fem.stats.dt_crit,
+        2.0 / fem_omega_max_bound(&setup.params, Continuum::Relaxed)
+    );
 }
 
 fn run_bits(threads: usize) -> Vec<u64> {

@@ -34,12 +34,16 @@ use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
 use crate::analysis::dispersion::{Branches, Wave};
 use crate::bloch::LatticeParams;
 use crate::config::{self, Setup};
-use crate::fem::{execute_fem, standing_wave_convergence, ConvergenceRow, FemModel, WaveMode};
+use crate::fem::{
+    execute_fem, standing_wave_convergence, Continuum, ConvergenceRow, FemModel, WaveMode,
+};
 use crate::plot::{
     Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker, RefLine, Series,
 };
 use crate::sim::run::{execute, RunOutput};
-use crate::theory::{rayleigh_speed, LatticeLongWave, RotationLimit};
+use crate::theory::{
+    rayleigh_speed, rayleigh_speed_frozen_rotation, LatticeLongWave, RotationLimit,
+};
 
 const STUDY_SNAP: &str = "Fig. 9 snapshots";
 const STUDY_FEM: &str = "Figs. 13-14 FEM cross-check";
@@ -58,12 +62,17 @@ const SOURCE_DELAY_US: f64 = 0.5;
 /// The Sec. 4 model at a scale.
 #[derive(Debug, Clone, Copy)]
 struct Sec4 {
-    /// Spacing (mm), radius (mm), sponge width (mm), run length (µs).
+    /// Spacing (mm), radius (mm), sponge width (mm), run length (µs), Cundall ζ.
     d: f64,
     radius: f64,
     sponge: f64,
     duration: f64,
+    zeta: f64,
 }
+
+/// The paper's Sec. 4 spacing (mm) and its Δt (µs); finer levels keep Δt/d.
+const PAPER_D: f64 = 0.1;
+const PAPER_DT: f64 = 0.01;
 
 impl Sec4 {
     fn at(scale: Scale) -> Sec4 {
@@ -71,18 +80,31 @@ impl Sec4 {
             // d = 0.2 mm (kd_S = 1.18 at 2 MHz) disperses the surface waves so much that the
             // S/Rayleigh delay can no longer be read off by cross-correlation, so the quick
             // scale keeps the paper's d and only stops shortly after the window.
-            d: 0.1,
+            d: PAPER_D,
             radius: 20.0,
             sponge: 4.0,
             duration: match scale {
                 Scale::Quick => 7.0,
                 Scale::Full => 10.0,
             },
+            zeta: 0.06,
+        }
+    }
+
+    /// The same model at spacing `d`, undamped, run to just past the pre-reflection window:
+    /// a level of the refinement study.
+    fn refined(self, d: f64) -> Sec4 {
+        Sec4 {
+            d,
+            duration: 7.0,
+            zeta: 0.0,
+            ..self
         }
     }
 
     fn setup(&self, inertia_ratio: f64, study: &str) -> Result<Setup, ReproduceError> {
         let text = config::preset_text("paper-table2").map_err(|e| err(study, e))?;
+        let dt = PAPER_DT * self.d / PAPER_D;
         let ov = vec![
             format!("lattice.spacing={:?}", self.d),
             format!("lattice.radius={:?}", self.radius),
@@ -90,8 +112,8 @@ impl Sec4 {
             format!("lattice.inertia_ratio={inertia_ratio:?}"),
             "boundary.edge=\"absorbing\"".to_string(),
             format!("boundary.sponge_width={:?}", self.sponge),
-            "damping.zeta=0.06".to_string(),
-            "time.dt=0.01".to_string(),
+            format!("damping.zeta={:?}", self.zeta),
+            format!("time.dt={dt:?}"),
             format!("time.duration={:?}", self.duration),
             "time.sample_interval=0.01".to_string(),
             format!("source.delay={SOURCE_DELAY_US:?}"),
@@ -114,8 +136,8 @@ fn run_lsm(setup: &Setup, study: &str) -> Result<RunOutput, ReproduceError> {
     execute(setup, |_, _| {}).map_err(|e| err(study, e))
 }
 
-fn run_fem(setup: &Setup, study: &str) -> Result<RunOutput, ReproduceError> {
-    execute_fem(setup, |_, _| {}).map_err(|e| err(study, e))
+fn run_fem(setup: &Setup, continuum: Continuum, study: &str) -> Result<RunOutput, ReproduceError> {
+    execute_fem(setup, continuum, |_, _| {}).map_err(|e| err(study, e))
 }
 
 /// Long-wave speeds (c_P, c_S relaxed, c_S frozen) in km/s.
@@ -445,6 +467,110 @@ fn convergence_levels(scale: Scale) -> (f64, Vec<usize>) {
     }
 }
 
+/// Spacings (mm) of the LSM–FEM refinement study; the first is the paper's.
+fn refinement_levels(scale: Scale) -> Vec<f64> {
+    match scale {
+        Scale::Quick => vec![PAPER_D, PAPER_D / 2.0],
+        Scale::Full => vec![PAPER_D, PAPER_D / 2.0, PAPER_D / 4.0],
+    }
+}
+
+/// The smallest order of convergence accepted for the classical LSM against the FEM of its own
+/// (frozen-rotation) continuum. The two codes differ at O(d) near the free surface (the LSM's
+/// surface node carries m and whole bonds, the FEM's m/2 and half-stiff edges), so their
+/// difference is expected to fall at first order; 0.75 leaves room for the pre-asymptotic
+/// range (kd_S up to 0.5 at the paper's d).
+pub const MIN_REFINEMENT_ORDER: f64 = 0.75;
+
+/// One level of the refinement study: the classical LSM (I = 1e8·I⁰) against the FEM of the
+/// frozen-rotation continuum and the FEM of Eqs. 66–67 on the same nodes, all undamped
+/// (ζ = 0: Cundall's damping is nonlinear, so it is left out of a convergence study).
+#[derive(Debug, Clone, PartialEq)]
+pub struct RefinementRow {
+    /// Spacing (mm) and k_S d at the source centre frequency (frozen c_S).
+    pub d: f64,
+    pub kd_s: f64,
+    /// ‖LSM − FEM‖/‖FEM‖ of the 10 mm u_y trace against the frozen-rotation FEM, over the P
+    /// window and before reflections.
+    pub frozen_p: f64,
+    pub frozen_all: f64,
+    /// The same against the Eqs. 66–67 FEM.
+    pub relaxed_p: f64,
+    pub relaxed_all: f64,
+    /// Cross-correlation delay (µs) of the Eqs. 66–67 FEM's S/surface part behind the LSM's,
+    /// over [t_p_end, t_end].
+    pub delay_relaxed: f64,
+    /// Observed orders log(L2_prev/L2)/log(d_prev/d) before reflections.
+    pub order_frozen: Option<f64>,
+    pub order_relaxed: Option<f64>,
+}
+
+/// The finest level's traces (µs, mm) for the refinement figure.
+#[derive(Debug, Clone, Default)]
+struct LevelTraces {
+    d: f64,
+    times: Vec<f64>,
+    lsm: Vec<f64>,
+    frozen: Vec<f64>,
+    relaxed: Vec<f64>,
+}
+
+/// The refinement study over `levels` (mm).
+fn refinement(
+    case: &Sec4,
+    levels: &[f64],
+    study: &str,
+) -> Result<(Vec<RefinementRow>, LevelTraces), ReproduceError> {
+    let mut rows: Vec<RefinementRow> = Vec::with_capacity(levels.len());
+    let mut finest = LevelTraces::default();
+    for &d in levels {
+        let level = case.refined(d);
+        let setup = level.setup(CLASSICAL_INERTIA_RATIO, study)?;
+        let lsm = run_lsm(&setup, study)?;
+        let frozen = run_fem(&setup, Continuum::FrozenRotation, study)?;
+        let relaxed = run_fem(&setup, Continuum::Relaxed, study)?;
+        let times = lsm.traces.times.clone();
+        if frozen.traces.times != times || relaxed.traces.times != times {
+            return Err(err(
+                study,
+                "the LSM and FEM traces have different sample times",
+            ));
+        }
+        let (ul, uz, ur) = (
+            lsm.traces.component(0, 1),
+            frozen.traces.component(0, 1),
+            relaxed.traces.component(0, 1),
+        );
+        let (_, t_p_end, t_end) = windows(&level, &setup);
+        let (_, _, csf) = speeds(&setup.params);
+        let (_, freq) = source_timing(&setup);
+        let prev = rows.last();
+        let order = |a: Option<f64>, b: f64, d0: f64| a.map(|a| (a / b).ln() / (d0 / d).ln());
+        let frozen_all = normalised_l2(&times, &ul, &uz, 0.0, t_end);
+        let relaxed_all = normalised_l2(&times, &ul, &ur, 0.0, t_end);
+        let d_prev = prev.map_or(d, |r| r.d);
+        rows.push(RefinementRow {
+            d,
+            kd_s: 2.0 * std::f64::consts::PI * freq / csf * d,
+            frozen_p: normalised_l2(&times, &ul, &uz, 0.0, t_p_end),
+            frozen_all,
+            relaxed_p: normalised_l2(&times, &ul, &ur, 0.0, t_p_end),
+            relaxed_all,
+            delay_relaxed: xcorr_delay(&times, &ul, &ur, t_p_end, t_end, 1.5).unwrap_or(f64::NAN),
+            order_frozen: order(prev.map(|r| r.frozen_all), frozen_all, d_prev),
+            order_relaxed: order(prev.map(|r| r.relaxed_all), relaxed_all, d_prev),
+        });
+        finest = LevelTraces {
+            d,
+            times,
+            lsm: ul,
+            frozen: uz,
+            relaxed: ur,
+        };
+    }
+    Ok((rows, finest))
+}
+
 /// What [`fem_comparison`] measured, for the tests and the report.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FemNumbers {
@@ -465,10 +591,22 @@ pub struct FemNumbers {
     pub onset_fem: f64,
     pub onset_classical: f64,
     pub tol_onset: f64,
-    /// Delay of the FEM's S/Rayleigh part behind the classical LSM's (cross-correlation over
-    /// [t_p_end, t_end], µs) and the continuum prediction r(1/c_R,relaxed − 1/c_R,frozen).
+    /// ‖LSM − FEM‖/‖FEM‖ of the classical LSM against the frozen-rotation FEM at the paper's
+    /// d and ζ, over the P window and before reflections.
+    pub l2_frozen_p: f64,
+    pub l2_frozen_all: f64,
+    /// Delay of the Eqs. 66–67 FEM's S/surface part behind the classical LSM's at the finest
+    /// refinement level (cross-correlation over [t_p_end, t_end], µs) and the continuum
+    /// prediction r(1/c_R,relaxed − 1/c_R,frozen) with the frozen continuum's own surface wave.
     pub delay_r: f64,
     pub delay_r_theory: f64,
+    /// Surface-wave speeds (km/s): Rayleigh of the relaxed continuum, the frozen continuum's
+    /// surface wave, and Rayleigh's formula applied to (c_P, c_S,frozen), which is not it.
+    pub cr_relaxed: f64,
+    pub cr_frozen: f64,
+    pub cr_frozen_navier: f64,
+    /// The refinement study, coarse to fine.
+    pub refinement: Vec<RefinementRow>,
     /// Convergence rows of the standing P and S waves.
     pub conv_p: Vec<ConvergenceRow>,
     pub conv_s: Vec<ConvergenceRow>,
@@ -482,32 +620,40 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     let relaxed = case.setup(TABLE2_INERTIA_RATIO, st)?;
     let oc = run_lsm(&classical, st)?;
     let or = run_lsm(&relaxed, st)?;
-    let of = run_fem(&classical, st)?;
+    let of = run_fem(&classical, Continuum::Relaxed, st)?;
+    let ofz = run_fem(&classical, Continuum::FrozenRotation, st)?;
     let times = oc.traces.times.clone();
-    if of.traces.times != times || or.traces.times != times {
+    if of.traces.times != times || or.traces.times != times || ofz.traces.times != times {
         return Err(err(
             st,
             "the LSM and FEM traces have different sample times",
         ));
     }
-    let (uc, ur, uf) = (
+    let (uc, ur, uf, uz) = (
         oc.traces.component(0, 1),
         or.traces.component(0, 1),
         of.traces.component(0, 1),
+        ofz.traces.component(0, 1),
     );
     let (t_on, t_p_end, t_end) = windows(&case, &classical);
     let l2_classical_p = normalised_l2(&times, &uc, &uf, 0.0, t_p_end);
     let l2_classical_all = normalised_l2(&times, &uc, &uf, 0.0, t_end);
     let l2_relaxed_p = normalised_l2(&times, &ur, &uf, 0.0, t_p_end);
     let l2_relaxed_all = normalised_l2(&times, &ur, &uf, 0.0, t_end);
+    let l2_frozen_p = normalised_l2(&times, &uc, &uz, 0.0, t_p_end);
+    let l2_frozen_all = normalised_l2(&times, &uc, &uz, 0.0, t_end);
 
     let p = classical.params;
     let (cp, csr, csf) = speeds(&p);
     let cr_relaxed = rayleigh_speed(cp, csr).unwrap_or(f64::NAN);
-    let cr_frozen = rayleigh_speed(cp, csf).unwrap_or(f64::NAN);
+    let cr_frozen = rayleigh_speed_frozen_rotation(cp, csr, csf).unwrap_or(f64::NAN);
+    let cr_frozen_navier = rayleigh_speed(cp, csf).unwrap_or(f64::NAN);
     let (_, freq) = source_timing(&classical);
     let omega = 2.0 * std::f64::consts::PI * freq;
-    let fem_model = FemModel::new(classical.lattice.clone(), &p).map_err(|e| err(st, e))?;
+    let fem_model =
+        FemModel::new(classical.lattice.clone(), &p, Continuum::Relaxed).map_err(|e| err(st, e))?;
+    let fem_model_frozen = FemModel::new(classical.lattice.clone(), &p, Continuum::FrozenRotation)
+        .map_err(|e| err(st, e))?;
     let (cp_lsm_f, cp_fem_f) = p_speeds_at(&p, &fem_model, omega);
     let kd_p = omega / cp * p.d;
     // Tolerance on the P window: the phase mismatch k r |Δc/c| accumulated by the two
@@ -527,7 +673,8 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     let onset_classical = onset_time(&times, &uc, level).unwrap_or(f64::NAN);
     let sample = classical.dt * classical.sample_every as f64;
     let tol_onset = sample + RECEIVER_MM * (1.0 / cp_lsm_f - 1.0 / cp_fem_f).abs();
-    let delay_r = xcorr_delay(&times, &uc, &uf, t_p_end, t_end, 1.0).unwrap_or(f64::NAN);
+    let (refine, finest) = refinement(&case, &refinement_levels(scale), st)?;
+    let delay_r = refine.last().map_or(f64::NAN, |r| r.delay_relaxed);
     let delay_r_theory = RECEIVER_MM * (1.0 / cr_relaxed - 1.0 / cr_frozen);
 
     // FEM convergence.
@@ -537,10 +684,10 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         mass: p.mass * (d0 / p.d).powi(2),
         ..p
     };
-    let conv_p =
-        standing_wave_convergence(&conv_params, WaveMode::P, &cols).map_err(|e| err(st, e))?;
-    let conv_s =
-        standing_wave_convergence(&conv_params, WaveMode::S, &cols).map_err(|e| err(st, e))?;
+    let conv_p = standing_wave_convergence(&conv_params, Continuum::Relaxed, WaveMode::P, &cols)
+        .map_err(|e| err(st, e))?;
+    let conv_s = standing_wave_convergence(&conv_params, Continuum::Relaxed, WaveMode::S, &cols)
+        .map_err(|e| err(st, e))?;
 
     let numbers = FemNumbers {
         t_on,
@@ -554,34 +701,51 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         onset_fem,
         onset_classical,
         tol_onset,
+        l2_frozen_p,
+        l2_frozen_all,
         delay_r,
         delay_r_theory,
+        cr_relaxed,
+        cr_frozen,
+        cr_frozen_navier,
+        refinement: refine.clone(),
         conv_p: conv_p.clone(),
         conv_s: conv_s.clone(),
     };
 
     // Fig. 13.
-    let limit = colour_limit(&classical, &[&oc, &or, &of]);
+    let limit = colour_limit(&classical, &[&oc, &or, &of, &ofz]);
     let fig13 = Figure::new(format!(
         "Fig. 13 Vertical displacement u_y at t = {SNAPSHOT_US} µs on the same nodes (d = {} mm): FEM against LSM",
         case.d
     ))
+    .rows(2)
     .panel(field_panel(&classical, &of, "(a) FEM (P1, lumped mass, Eqs. 66-67)", limit, st)?)
     .panel(field_panel(&classical, &oc, "(b) classical LSM, I = 1e8·I⁰", limit, st)?)
-    .panel(field_panel(&relaxed, &or, "(c) LSM, Table 2 I (relaxed)", limit, st)?);
+    .panel(field_panel(&relaxed, &or, "(c) LSM, Table 2 I (relaxed)", limit, st)?)
+    .panel(field_panel(
+        &classical,
+        &ofz,
+        "(d) FEM, frozen-rotation continuum (Eqs. 66-67 + η)",
+        limit,
+        st,
+    )?);
     let lat = &classical.lattice;
-    let mut csv13 = String::from("x_mm,y_mm,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm\n");
-    if let (Some(a), Some(b), Some(c)) = (
+    let mut csv13 = String::from(
+        "x_mm,y_mm,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm,uy_fem_frozen_mm\n",
+    );
+    if let (Some(a), Some(b), Some(c), Some(z)) = (
         of.snapshots.first(),
         oc.snapshots.first(),
         or.snapshots.first(),
+        ofz.snapshots.first(),
     ) {
         for (k, &q) in lat.nodes.iter().enumerate() {
             let (x, y) = lat.position(q);
             let _ = writeln!(
                 csv13,
-                "{x:?},{y:?},{:?},{:?},{:?}",
-                a.uy[k], b.uy[k], c.uy[k]
+                "{x:?},{y:?},{:?},{:?},{:?},{:?}",
+                a.uy[k], b.uy[k], c.uy[k], z.uy[k]
             );
         }
     }
@@ -597,12 +761,12 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     let series = |name: &str, u: &[f64]| {
         Series::from_xy(name, &times, &u.iter().map(|v| v * 1e3).collect::<Vec<_>>())
     };
-    let fem_s = series("FEM", &uf)?;
+    let fem_s = series("FEM, Eqs. 66-67", &uf)?;
     let ya = Axis::linear("u_y (µm)");
     let xa = Axis::linear("Time (µs)").range(0.0, case.duration);
     let panel_a = marks(
         LinePlot::new(
-            format!("(a) FEM against classical LSM (I = 1e8·I⁰): L2 = {} (P window), {} (before reflections)", f(l2_classical_p, 3), f(l2_classical_all, 3)),
+            format!("(a) FEM (Eqs. 66-67) against classical LSM (I = 1e8·I⁰): L2 = {} (P window), {} (before reflections)", f(l2_classical_p, 3), f(l2_classical_all, 3)),
             xa.clone(),
             ya.clone(),
         )
@@ -614,7 +778,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     );
     let panel_b = marks(
         LinePlot::new(
-            format!("(b) FEM against relaxed LSM (Table 2 I): L2 = {} (P window), {} (before reflections)", f(l2_relaxed_p, 3), f(l2_relaxed_all, 3)),
+            format!("(c) FEM against relaxed LSM (Table 2 I): L2 = {} (P window), {} (before reflections)", f(l2_relaxed_p, 3), f(l2_relaxed_all, 3)),
             xa,
             ya,
         )
@@ -623,6 +787,22 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         .legend(LegendPosition::LowerRight),
         csr,
         cr_relaxed,
+    );
+    let panel_z = marks(
+        LinePlot::new(
+            format!(
+                "(b) frozen-rotation FEM against classical LSM: L2 = {} (P window), {} (before reflections)",
+                f(l2_frozen_p, 3),
+                f(l2_frozen_all, 3)
+            ),
+            Axis::linear("Time (µs)").range(0.0, case.duration),
+            Axis::linear("u_y (µm)"),
+        )
+        .series(series("FEM, frozen rotation", &uz)?)
+        .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
+        .legend(LegendPosition::LowerRight),
+        csf,
+        cr_frozen,
     );
     let zoom = |u: &[f64]| -> Vec<(f64, f64)> {
         times
@@ -634,29 +814,36 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     };
     let panel_c = LinePlot::new(
         format!(
-            "(c) the P window: onsets agree (FEM {} µs, classical LSM {} µs); the surface P amplitude follows c_S",
+            "(d) the P window: onsets agree (FEM {} µs, classical LSM {} µs); the surface P amplitude follows c_S",
             f(onset_fem, 3),
             f(onset_classical, 3)
         ),
         Axis::linear("Time (µs)"),
         Axis::linear("u_y (µm)"),
     )
-    .series(Series::new("FEM", zoom(&uf)))
+    .series(Series::new("FEM, Eqs. 66-67", zoom(&uf)))
     .series(Series::new("classical LSM", zoom(&uc)).line(LineStyle::Dashed))
     .series(Series::new("LSM, Table 2 I", zoom(&ur)).line(LineStyle::Dotted))
+    .series(Series::new("FEM, frozen rotation", zoom(&uz)))
     .ref_line(RefLine::vertical(t_on + r / cp).label("P"))
     .legend(LegendPosition::LowerLeft);
     let fig14 = Figure::new(format!(
         "Fig. 14 Vertical displacement at the surface receiver {r} mm from the source: FEM against LSM (d = {} mm)",
         case.d
     ))
-    .rows(3)
+    .rows(4)
     .panel(panel_a)
+    .panel(panel_z)
     .panel(panel_b)
     .panel(panel_c);
-    let mut csv14 = String::from("time_us,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm\n");
+    let mut csv14 =
+        String::from("time_us,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm,uy_fem_frozen_mm\n");
     for (k, t) in times.iter().enumerate() {
-        let _ = writeln!(csv14, "{t:?},{:?},{:?},{:?}", uf[k], uc[k], ur[k]);
+        let _ = writeln!(
+            csv14,
+            "{t:?},{:?},{:?},{:?},{:?}",
+            uf[k], uc[k], ur[k], uz[k]
+        );
     }
 
     // Convergence figure and table.
@@ -698,6 +885,102 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         }
     }
 
+    // The refinement study: figure and tables.
+    let ref_pts =
+        |g: fn(&RefinementRow) -> f64| refine.iter().map(|r| (r.d, g(r))).collect::<Vec<_>>();
+    let (d_lo, d_hi) = (
+        refine.last().map_or(1.0, |r| r.d),
+        refine.first().map_or(1.0, |r| r.d),
+    );
+    // A slope-1 reference a factor 2 below the finest frozen difference.
+    let e1 = 0.5 * refine.last().map_or(1.0, |r| r.frozen_all);
+    let slope1 = vec![(d_hi, e1 * d_hi / d_lo), (d_lo, e1)];
+    let order_text = |o: Option<f64>| o.map_or_else(|| "—".to_string(), |v| f(v, 2));
+    let orders_frozen: Vec<String> = refine
+        .iter()
+        .skip(1)
+        .map(|r| order_text(r.order_frozen))
+        .collect();
+    let orders_relaxed: Vec<String> = refine
+        .iter()
+        .skip(1)
+        .map(|r| order_text(r.order_relaxed))
+        .collect();
+    let panel_ref = LinePlot::new(
+        format!(
+            "(a) ‖LSM − FEM‖/‖FEM‖ at 10 mm, ζ = 0; orders before reflections: frozen FEM {}, Eqs. 66-67 FEM {}",
+            orders_frozen.join(", "),
+            orders_relaxed.join(", ")
+        ),
+        Axis::log10("Lattice spacing d (mm)"),
+        Axis::log10("Normalised L2 difference"),
+    )
+    .series(Series::new("vs frozen-rotation FEM, before reflections", ref_pts(|r| r.frozen_all)).marker(Marker::Circle))
+    .series(Series::new("vs frozen-rotation FEM, P window", ref_pts(|r| r.frozen_p)).marker(Marker::Square).line(LineStyle::Dashed))
+    .series(Series::new("vs Eqs. 66-67 FEM, before reflections", ref_pts(|r| r.relaxed_all)).marker(Marker::Triangle))
+    .series(Series::new("slope 1 (reference)", slope1).line(LineStyle::Dotted))
+    .legend(LegendPosition::LowerRight);
+    let fine_series = |name: &str, u: &[f64]| {
+        Series::from_xy(
+            name,
+            &finest.times,
+            &u.iter().map(|v| v * 1e3).collect::<Vec<_>>(),
+        )
+    };
+    let panel_fine = LinePlot::new(
+        format!(
+            "(b) the 10 mm u_y trace at d = {} mm, ζ = 0: c_R = {} km/s (frozen continuum) against {} km/s (Eqs. 66-67)",
+            finest.d,
+            f(cr_frozen, 3),
+            f(cr_relaxed, 3)
+        ),
+        Axis::linear("Time (µs)").range(0.0, case.refined(finest.d).duration),
+        Axis::linear("u_y (µm)"),
+    )
+    .series(fine_series("classical LSM", &finest.lsm)?)
+    .series(fine_series("FEM, frozen rotation", &finest.frozen)?.line(LineStyle::Dashed))
+    .series(fine_series("FEM, Eqs. 66-67", &finest.relaxed)?.line(LineStyle::Dotted))
+    .ref_line(RefLine::vertical(t_on + r / cp).label("P"))
+    .ref_line(RefLine::vertical(t_on + r / cr_frozen).label("R frozen"))
+    .ref_line(RefLine::vertical(t_on + r / cr_relaxed).label("R relaxed"))
+    .ref_line(RefLine::vertical(t_end).label("reflections"))
+    .legend(LegendPosition::LowerLeft);
+    let fig_ref = Figure::new(
+        "Figs. 13-14 cross-check on refinement: the classical LSM converges to the FEM of its own (frozen-rotation) continuum",
+    )
+    .rows(2)
+    .panel(panel_ref)
+    .panel(panel_fine);
+    let mut csv_ref = String::from(
+        "d_mm,kd_s,l2_frozen_p_window,l2_frozen_before_reflection,l2_relaxed_p_window,l2_relaxed_before_reflection,\
+         delay_relaxed_fem_us,order_frozen,order_relaxed\n",
+    );
+    for r in &refine {
+        let o = |v: Option<f64>| v.map(|x| format!("{x:?}")).unwrap_or_default();
+        let _ = writeln!(
+            csv_ref,
+            "{:?},{:?},{:?},{:?},{:?},{:?},{:?},{},{}",
+            r.d,
+            r.kd_s,
+            r.frozen_p,
+            r.frozen_all,
+            r.relaxed_p,
+            r.relaxed_all,
+            r.delay_relaxed,
+            o(r.order_frozen),
+            o(r.order_relaxed)
+        );
+    }
+    let mut csv_fine =
+        String::from("time_us,uy_lsm_classical_mm,uy_fem_frozen_mm,uy_fem_relaxed_mm\n");
+    for (k, t) in finest.times.iter().enumerate() {
+        let _ = writeln!(
+            csv_fine,
+            "{t:?},{:?},{:?},{:?}",
+            finest.lsm[k], finest.frozen[k], finest.relaxed[k]
+        );
+    }
+
     // Markdown.
     let mut md = String::new();
     let _ = writeln!(
@@ -719,60 +1002,91 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     );
     let _ = writeln!(
         md,
-        "Speeds (km/s): c_P = {} in all three; c_S = {} (FEM, √(µ/ρ), and the relaxed LSM) against {} (frozen, the \
-         classical LSM), a factor {}; Rayleigh {} against {}. So P must agree and S/Rayleigh must not: the FEM with \
-         Eqs. 66–67 is the *relaxed* continuum, whereas the paper's \"classical\" I → ∞ lattice is the frozen one.\n",
+        "Speeds (km/s): c_P = {} everywhere; c_S = {} in the FEM with Eqs. 66–67 (√(µ/ρ)) and the relaxed LSM, against \
+         {} in the classical (I → ∞, rotation frozen) LSM, a factor {}. The FEM of *that* continuum needs one more \
+         term: with θ held at 0 the shear springs also resist the rigid rotation w = ∂u_y/∂x − ∂u_x/∂y, which \
+         Cauchy–Born turns into the energy ½η w² with η = √3 Ks/2 = {} kN/mm (next to λ = {} and µ = {} kN/mm); its \
+         long waves are the frozen lattice's to 1e-8 (unit test). This *frozen-rotation FEM* is run on the same nodes \
+         as a second FEM. Surface waves: Rayleigh {} km/s for Eqs. 66–67; the frozen continuum's surface wave travels \
+         at {} km/s = {}·c_S,frozen — not the {} km/s of Rayleigh's formula with (c_P, c_S,frozen), because its energy \
+         differs from plane elasticity with those speeds by the null Lagrangian 2η det ∇u, which changes the \
+         free-surface traction (theory::rayleigh_speed_frozen_rotation).\n",
         f(cp, 3),
         f(csr, 3),
         f(csf, 3),
         f(csf / csr, 3),
+        f(fem_model_frozen.material().eta, 1),
+        f(fem_model.material().lambda, 1),
+        f(fem_model.material().mu, 1),
         f(cr_relaxed, 3),
-        f(cr_frozen, 3)
+        f(cr_frozen, 3),
+        f(cr_frozen / csf, 3),
+        f(cr_frozen_navier, 3)
     );
     let _ = writeln!(
         md,
         "Windows at the {r} mm receiver: onset t_on = t_c − 1/f = {} µs; P window [0, t_on + r/c_S,frozen] = [0, {}] µs \
          (before the fastest S can arrive); before reflections [0, t_on + (2(R − W) − r)/c_P] = [0, {}] µs, the earliest \
-         P that has reached the sponge (R − W = {} mm). Normalised L2 ‖u_LSM − u_FEM‖/‖u_FEM‖ of u_y:\n",
+         P that has reached the sponge (R − W = {} mm). Normalised L2 ‖u_LSM − u_FEM‖/‖u_FEM‖ of u_y at the paper's \
+         d = {} mm and ζ = 0.06:\n",
         f(t_on, 2),
         f(t_p_end, 3),
         f(t_end, 3),
-        case.radius - case.sponge
-    );
-    let _ = writeln!(md, "| LSM | P window | before reflections |\n|---|---|---|");
-    let _ = writeln!(
-        md,
-        "| classical, I = 1e8·I⁰ (frozen) | {} | {} |",
-        f(l2_classical_p, 4),
-        f(l2_classical_all, 4)
+        case.radius - case.sponge,
+        case.d
     );
     let _ = writeln!(
         md,
-        "| Table 2 I (relaxed) | {} | {} |\n",
-        f(l2_relaxed_p, 4),
-        f(l2_relaxed_all, 4)
+        "| LSM | FEM | P window | before reflections |\n|---|---|---|---|"
     );
+    for (lsm, fem, a, b) in [
+        (
+            "classical, I = 1e8·I⁰ (frozen)",
+            "Eqs. 66–67",
+            l2_classical_p,
+            l2_classical_all,
+        ),
+        (
+            "classical, I = 1e8·I⁰ (frozen)",
+            "frozen rotation",
+            l2_frozen_p,
+            l2_frozen_all,
+        ),
+        (
+            "Table 2 I (relaxed)",
+            "Eqs. 66–67",
+            l2_relaxed_p,
+            l2_relaxed_all,
+        ),
+    ] {
+        let _ = writeln!(md, "| {lsm} | {fem} | {} | {} |", f(a, 4), f(b, 4));
+    }
+    md.push('\n');
     let _ = writeln!(
         md,
         "What agrees and what must not:\n\n\
          - **P arrival agrees.** The P onset (|u_y| first reaching 1 % of the FEM's P peak) is at {} µs in the FEM and \
          {} µs in the classical LSM (difference {} µs; tolerance {} µs = one sample + r·|1/c_P,LSM − 1/c_P,FEM| from \
          the Bloch P speeds along the surface at the centre frequency, {} and {} km/s).\n\
-         - **The surface P amplitude does not**, even in the P window (L2 = {}): the vertical motion of a P wave \
-         grazing a free surface is set by the free-surface conversion, which depends on c_P/c_S — {} (frozen, \
-         2-D Poisson's ratio {}) against {} (relaxed, ν = {}). The classical LSM's P pulse is about twice the FEM's \
-         (panel c).\n\
+         - **The surface P amplitude against the Eqs. 66–67 FEM does not**, even in the P window (L2 = {}): the vertical \
+         motion of a P wave grazing a free surface is set by the free-surface conversion, which depends on c_P/c_S — {} \
+         (frozen, 2-D Poisson's ratio {}) against {} (relaxed, ν = {}). Against the frozen-rotation FEM the P window \
+         gives L2 = {}.\n\
          - **With the FEM's own long-wave speeds the P window agrees**: the relaxed (Table 2 I) LSM gives L2 = {} \
          against a physics tolerance {} = k r|Δc/c| ({} rad, the Bloch P speed mismatch over {r} mm) + kd_P ({}, the \
          O(kd) difference of the two free-surface boundary layers: the LSM's surface node has mass m and full bonds, \
          the FEM's m/2 and half-stiff edges).\n\
-         - **S and Rayleigh must differ.** The classical LSM's S and Rayleigh pulses arrive early by the factor {}: \
-         the cross-correlation delay of the FEM's S/Rayleigh part ([{}, {}] µs) behind the classical LSM's is {} µs \
-         against the continuum r(1/c_R,relaxed − 1/c_R,frozen) = {} µs, hence the O(1) L2 = {} before reflections.\n\
-         - **The relaxed LSM's surface wave is slower than the FEM's** (L2 = {} before reflections): the lattice's own \
-         surface wave is dispersive, 10–18 % slower than bulk S over 0.5–4 MHz (physics.md) against the continuum's \
-         c_R/c_S = {}, and the Table 2 rotation softens S further (Ω_r = {} rad/µs at this d). The FEM's surface layer \
-         disperses differently. This is a property of the discretisations at kd_S = {}, not an error of either.\n",
+         - **S and the surface wave must differ from the Eqs. 66–67 FEM.** The classical LSM's are early: at the finest \
+         level of the refinement below (d = {} mm) the cross-correlation delay of that FEM's S/surface part ([{}, {}] µs) \
+         behind the classical LSM's is {} µs against the continuum r(1/c_R,relaxed − 1/c_R,frozen) = {} µs, hence the \
+         O(1) L2 = {} before reflections. (At d = {} mm the classical LSM's surface pulse is too dispersed for the \
+         cross-correlation: its best lag there is one Ricker period off. An earlier version of this report compared \
+         that side lobe, 0.50 µs, with Rayleigh's formula for (c_P, c_S,frozen), 0.50 µs; both were wrong.)\n\
+         - **The relaxed LSM's surface wave is slower than the Eqs. 66–67 FEM's** (L2 = {} before reflections): the \
+         lattice's own surface wave is dispersive, 10–18 % slower than bulk S over 0.5–4 MHz (physics.md) against the \
+         continuum's c_R/c_S = {}, and the Table 2 rotation softens S further (Ω_r = {} rad/µs at this d). The FEM's \
+         surface layer disperses differently. This is a property of the discretisations at kd_S = {}, not an error of \
+         either.\n",
         f(onset_fem, 4),
         f(onset_classical, 4),
         f(onset_classical - onset_fem, 4),
@@ -784,20 +1098,69 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         f(poisson_2d(cp / csf), 3),
         f(cp / csr, 3),
         f(poisson_2d(cp / csr), 3),
+        f(l2_frozen_p, 3),
         f(l2_relaxed_p, 3),
         f(tol_p, 3),
         f(dphase, 3),
         f(kd_p, 3),
-        f(csf / csr, 3),
+        finest.d,
         f(t_p_end, 2),
         f(t_end, 2),
         f(delay_r, 3),
         f(delay_r_theory, 3),
         f(l2_classical_all, 3),
+        case.d,
         f(l2_relaxed_all, 3),
         f(cr_relaxed / csr, 3),
         f(relaxed.params.omega_r(), 1),
         f(omega / csr * p.d, 3)
+    );
+    let _ = writeln!(
+        md,
+        "### The cross-check on refinement (acceptance: classical LSM against the FEM on the same nodes)\n\n\
+         ![FEM refinement](fem_refinement.png)\n\n\
+         The same model at d = {} mm (Δt ∝ d, 10 mm receiver, same windows), **undamped in both codes** (Cundall's \
+         damping is a nonlinear, per-node device, so it is left out of a convergence study; the paper's Nastran run had \
+         none either). At every level the classical LSM is compared with both FEMs on its nodes. The criterion stated in \
+         advance: the classical LSM solves the frozen-rotation continuum, so its difference from that FEM is \
+         discretisation error — O(d) from the two free-surface layers — and must fall at an observed order of at least \
+         {MIN_REFINEMENT_ORDER} per refinement; against the Eqs. 66–67 FEM it must not fall (a different continuum).\n",
+        refine
+            .iter()
+            .map(|r| r.d.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let _ = writeln!(
+        md,
+        "| d (mm) | k_S d | vs frozen FEM: P window | before reflections | order | vs Eqs. 66–67 FEM: P window | before reflections | order | delay of the Eqs. 66–67 FEM (µs) |\n\
+         |---|---|---|---|---|---|---|---|---|"
+    );
+    for rr in &refine {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            rr.d,
+            f(rr.kd_s, 3),
+            f(rr.frozen_p, 4),
+            f(rr.frozen_all, 4),
+            order_text(rr.order_frozen),
+            f(rr.relaxed_p, 4),
+            f(rr.relaxed_all, 4),
+            order_text(rr.order_relaxed),
+            f(rr.delay_relaxed, 3)
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nSo the classical LSM and the FEM of its own continuum converge to each other (before reflections {} at \
+         d = {} mm, orders {}), while the Eqs. 66–67 FEM stays about its own norm away at every d (orders {}). The \
+         paper's Fig. 14 comparison, a classical LSM against an FEM with Eqs. 66–67, cannot agree beyond the P arrival \
+         in this model: the \"classical\" lattice with I → ∞ is not the continuum of Eqs. 66–67.\n",
+        f(refine.last().map_or(f64::NAN, |r| r.frozen_all), 3),
+        finest.d,
+        orders_frozen.join(", "),
+        orders_relaxed.join(", ")
     );
     let _ = writeln!(
         md,
@@ -881,31 +1244,96 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         ),
         row(
             "fem_rayleigh_delay",
-            "Delay of the FEM's S/Rayleigh part behind the classical LSM's at 10 mm (cross-correlation)",
+            "Delay of the Eqs. 66-67 FEM's S/surface part behind the classical LSM's at 10 mm (cross-correlation, finest refinement level, ζ = 0)",
             "— (Fig. 14 shows no such offset)",
             delay_r,
             "µs",
             format!(
-                "Continuum prediction r(1/c_R,relaxed − 1/c_R,frozen) = {} µs (c_R = {} against {} km/s): the FEM with \
-                 Eqs. 66–67 is the relaxed medium, the I → ∞ lattice the frozen one.",
+                "Continuum prediction r(1/c_R,relaxed − 1/c_R,frozen) = {} µs (c_R = {} against {} km/s, the frozen \
+                 continuum's own surface wave): the FEM with Eqs. 66–67 is the relaxed medium, the I → ∞ lattice the \
+                 frozen one. Measured at d = {} mm; at the paper's d the lattice's surface pulse is too dispersed.",
                 f(delay_r_theory, 3),
                 f(cr_relaxed, 3),
-                f(cr_frozen, 3)
+                f(cr_frozen, 3),
+                finest.d
+            ),
+        ),
+        row(
+            "fem_frozen_surface_wave_speed",
+            "Surface-wave speed of the frozen-rotation continuum (the I → ∞ lattice's long-wave limit)",
+            "— (not in the paper)",
+            cr_frozen,
+            "km/s",
+            format!(
+                "{}·c_S,frozen. Rayleigh's formula with (c_P, c_S,frozen) would give {} km/s: the frozen continuum's \
+                 free-surface traction differs (null Lagrangian 2η det ∇u).",
+                f(cr_frozen / csf, 4),
+                f(cr_frozen_navier, 3)
             ),
         ),
         row(
             "fem_trace_l2_before_reflection",
-            "Normalised L2 difference, classical LSM vs FEM, 10 mm u_y trace, before edge reflections",
+            "Normalised L2 difference, classical LSM vs FEM (Eqs. 66-67), 10 mm u_y trace, before edge reflections",
             "\"generally consistent\" (Fig. 14, no number)",
             l2_classical_all,
             "",
             format!(
                 "Window [0, {}] µs. The FEM (Eqs. 66–67) has the relaxed c_S = {} km/s, the I → ∞ LSM the frozen {} km/s \
-                 (×{}): the S and Rayleigh pulses are offset, so the difference is O(1) by physics, not by error.",
+                 (×{}): the S and surface pulses are offset, so the difference is O(1) by physics, not by error; it does \
+                 not fall on refinement (orders {}).",
                 f(t_end, 3),
                 f(csr, 3),
                 f(csf, 3),
-                f(csf / csr, 3)
+                f(csf / csr, 3),
+                orders_relaxed.join(", ")
+            ),
+        ),
+        row(
+            "fem_frozen_trace_l2_before_reflection",
+            "Normalised L2 difference, classical LSM vs frozen-rotation FEM, 10 mm u_y trace, before edge reflections (paper's d, ζ = 0.06)",
+            "— (not in the paper)",
+            l2_frozen_all,
+            "",
+            format!(
+                "The same continuum, discretised twice at kd_S = {}; P window {}. It falls on refinement (next rows).",
+                f(omega / csf * p.d, 3),
+                f(l2_frozen_p, 3)
+            ),
+        ),
+        row(
+            "fem_refined_l2_before_reflection",
+            "Normalised L2 difference, classical LSM vs frozen-rotation FEM, before edge reflections, finest refinement level (ζ = 0)",
+            "— (not in the paper)",
+            refine.last().map_or(f64::NAN, |r| r.frozen_all),
+            "",
+            format!(
+                "d = {} mm (levels {}: {}); the P window gives {}.",
+                finest.d,
+                refine.iter().map(|r| r.d.to_string()).collect::<Vec<_>>().join(", "),
+                refine.iter().map(|r| f(r.frozen_all, 3)).collect::<Vec<_>>().join(", "),
+                f(refine.last().map_or(f64::NAN, |r| r.frozen_p), 3)
+            ),
+        ),
+        row(
+            "fem_refined_order_frozen",
+            "Observed order of the classical-LSM/frozen-FEM difference on refinement (finest pair, before reflections)",
+            "— (expected 1: O(d) free-surface layers)",
+            refine.last().and_then(|r| r.order_frozen).unwrap_or(f64::NAN),
+            "",
+            format!(
+                "Criterion: at least {MIN_REFINEMENT_ORDER} at every refinement (orders {}).",
+                orders_frozen.join(", ")
+            ),
+        ),
+        row(
+            "fem_refined_order_relaxed",
+            "Observed order of the classical-LSM/Eqs. 66-67 FEM difference on refinement (finest pair, before reflections)",
+            "— (expected 0: different continua)",
+            refine.last().and_then(|r| r.order_relaxed).unwrap_or(f64::NAN),
+            "",
+            format!(
+                "Stays at {} of the FEM's norm: the I → ∞ lattice is not the Eqs. 66–67 continuum.",
+                f(refine.last().map_or(f64::NAN, |r| r.relaxed_all), 2)
             ),
         ),
         row(
@@ -952,25 +1380,39 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
                 name: "fem_convergence".into(),
                 csv: csv_conv,
             },
+            Table {
+                name: "fem_refinement".into(),
+                csv: csv_ref,
+            },
+            Table {
+                name: "fem_refinement_traces".into(),
+                csv: csv_fine,
+            },
         ],
         figures: vec![
             NamedFigure {
                 name: "fig13_fem_snapshot".into(),
                 figure: fig13,
-                width: 1800,
-                height: 440,
+                width: 1400,
+                height: 860,
             },
             NamedFigure {
                 name: "fig14_fem_trace".into(),
                 figure: fig14,
                 width: 1200,
-                height: 1300,
+                height: 1700,
             },
             NamedFigure {
                 name: "fem_convergence".into(),
                 figure: fig_conv,
                 width: 1000,
                 height: 750,
+            },
+            NamedFigure {
+                name: "fem_refinement".into(),
+                figure: fig_ref,
+                width: 1200,
+                height: 1000,
             },
         ],
         rows,
@@ -1019,8 +1461,9 @@ mod tests {
                 png.len()
             );
         }
+        // A header and at least two data rows (the quick refinement table has exactly two).
         for t in &out.tables {
-            assert!(t.csv.lines().count() > 3, "{}", t.name);
+            assert!(t.csv.lines().count() >= 3, "{}", t.name);
         }
         for r in &out.rows {
             assert!(r.ours.is_finite(), "{}", r.id);
@@ -1042,17 +1485,35 @@ mod tests {
             "onset difference {d_on} ≥ {}",
             n.tol_onset
         );
-        // Its S/Rayleigh part is early by the frozen/relaxed Rayleigh-speed difference, within
-        // a quarter period of the 2 MHz centre frequency.
+        // Its S/surface part is early by the frozen/relaxed surface-wave speed difference,
+        // within a quarter period of the 2 MHz centre frequency (measured at the finest level;
+        // the prediction is one Ricker period, so a side lobe would be caught).
         assert!(
             (n.delay_r - n.delay_r_theory).abs() < 0.125,
             "delay {} against {}",
             n.delay_r,
             n.delay_r_theory
         );
-        assert!(n.delay_r_theory > 0.4, "{}", n.delay_r_theory);
+        assert!(n.delay_r_theory > 0.9, "{}", n.delay_r_theory);
+        assert!(n.cr_frozen > 1.1 * n.cr_frozen_navier && n.cr_frozen > n.cr_relaxed);
         // ... so its whole-window difference is of order one.
         assert!(n.l2_classical_all > 0.5);
+        // The FEM of the classical LSM's own continuum matches its P window far better.
+        assert!(
+            n.l2_frozen_p < 0.5 * n.l2_classical_p,
+            "{} vs {}",
+            n.l2_frozen_p,
+            n.l2_classical_p
+        );
+        // Refinement: the difference from the frozen-rotation FEM is discretisation error and
+        // falls at the stated order; the difference from the Eqs. 66-67 FEM does not fall.
+        assert!(n.refinement.len() >= 2);
+        for r in &n.refinement[1..] {
+            let (of, or) = (r.order_frozen.unwrap(), r.order_relaxed.unwrap());
+            assert!(of >= MIN_REFINEMENT_ORDER, "d = {}: order {of}", r.d);
+            assert!(or < 0.3, "d = {}: Eqs. 66-67 order {or}", r.d);
+            assert!(r.frozen_all < r.relaxed_all && r.frozen_p < r.relaxed_p);
+        }
         assert!(n.t_on < n.t_p_end && n.t_p_end < n.t_end);
         // The FEM converges at second order.
         for rows in [&n.conv_p, &n.conv_s] {

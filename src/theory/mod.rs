@@ -26,7 +26,7 @@ pub use longwave::{
     RotationLimit,
 };
 pub use mcst::{c2_star, cg_star, fig1_curve, CoupleStress, Fig1Point};
-pub use rayleigh::{rayleigh_speed, rayleigh_speed_ratio};
+pub use rayleigh::{rayleigh_speed, rayleigh_speed_frozen_rotation, rayleigh_speed_ratio};
 
 /// Errors of the theory functions: an input outside its physical range.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

@@ -48,6 +48,57 @@ pub fn rayleigh_speed(cp: f64, cs: f64) -> Result<f64, TheoryError> {
     Ok(cs * rayleigh_speed_ratio(cp, cs)?)
 }
 
+/// Surface-wave speed (km/s) of the lattice's *frozen-rotation* continuum (θ held at 0, the
+/// I → ∞ LSM): energy ½λ(tr ε)² + µ ε:ε + ½η w² with Eqs. 66–67's λ, µ and w the rigid
+/// rotation (see [`crate::fem::Continuum`]). Its bulk waves are those of plane elasticity with
+/// c_P and c_S,frozen = √((µ + η)/ρ), but the two energies differ by the null Lagrangian
+/// 2η det ∇u, which changes the free-surface traction. For a wave e^{ik(x − ct)} e^{kqy}
+/// the traction-free determinant becomes
+/// ```text
+/// (2 − c²/c_S,relaxed²)² = 4 √(1 − c²/c_P²) √(1 − c²/c_S,frozen²)
+/// ```
+/// (with c_S,frozen = c_S,relaxed it is Rayleigh's equation). In y = c² the left side minus
+/// the right is convex on [0, c_S,frozen²], zero at 0 with a negative slope, so a positive
+/// value at c_S,frozen brackets exactly one root; it is found by bisection.
+pub fn rayleigh_speed_frozen_rotation(
+    cp: f64,
+    cs_relaxed: f64,
+    cs_frozen: f64,
+) -> Result<f64, TheoryError> {
+    let cp = positive("c_P (km/s)", cp)?;
+    let csr = positive("c_S relaxed (km/s)", cs_relaxed)?;
+    let csf = positive("c_S frozen (km/s)", cs_frozen)?;
+    if csf < csr || cp <= csf {
+        return Err(TheoryError::InvalidParameter {
+            name: "c_S frozen (km/s)",
+            value: csf,
+            allowed: "at least c_S relaxed and below c_P",
+        });
+    }
+    let (a, f, p) = (csr * csr, csf * csf, cp * cp);
+    let g = |y: f64| (2.0 - y / a).powi(2) - 4.0 * ((1.0 - y / p) * (1.0 - y / f)).max(0.0).sqrt();
+    if g(f) <= 0.0 {
+        return Err(TheoryError::InvalidParameter {
+            name: "c_S frozen (km/s)",
+            value: csf,
+            allowed: "small enough beside c_S relaxed for a surface wave to exist ((2 − c_Sf²/c_Sr²)² > 0)",
+        });
+    }
+    let (mut lo, mut hi) = (0.0f64, f);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        if g(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok((0.5 * (lo + hi)).sqrt())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -102,6 +153,30 @@ mod tests {
             assert!(eta > prev);
             prev = eta;
         }
+    }
+
+    #[test]
+    fn frozen_rotation_surface_wave() {
+        // No rotation modulus: Rayleigh's equation.
+        for (cp, cs) in [(3.469, 2.124), (2.0, 1.0), (10.0, 1.0)] {
+            let a = rayleigh_speed_frozen_rotation(cp, cs, cs).unwrap();
+            let b = rayleigh_speed(cp, cs).unwrap();
+            assert!((a - b).abs() < 1e-12 * b, "{a} vs {b}");
+        }
+        // Table 2 (ξ = 0.2): c_S,frozen/c_S,relaxed = √(1.6/1.2); the root solves the
+        // unsquared determinant and lies just below c_S,frozen, far above the Navier
+        // estimate rayleigh_speed(c_P, c_S,frozen).
+        let (cp, csr) = (3.469, 2.124);
+        let csf = csr * (1.6f64 / 1.2).sqrt();
+        let c = rayleigh_speed_frozen_rotation(cp, csr, csf).unwrap();
+        let y = c * c;
+        let det = (2.0 - y / (csr * csr)).powi(2)
+            - 4.0 * ((1.0 - y / (cp * cp)) * (1.0 - y / (csf * csf))).sqrt();
+        assert!(det.abs() < 1e-12, "{det}");
+        assert!(c < csf && c > 0.98 * csf, "{c} vs {csf}");
+        assert!(c > 1.1 * rayleigh_speed(cp, csf).unwrap());
+        assert!(rayleigh_speed_frozen_rotation(cp, csf, csr).is_err());
+        assert!(rayleigh_speed_frozen_rotation(2.0, 1.0, 2.5).is_err());
     }
 
     #[test]
