@@ -182,27 +182,19 @@ pub fn evaluate(
             super::FitOutcome::NoFit { reason } => Err(format!("no {what} velocity: {reason}")),
         }
     };
+    let arrivals = || analysis.ok_or_else(|| "no arrival analysis of the run".to_string());
     for n in names {
-        let phased = match n {
-            ResponseName::PsPhaseRatioResidual => {
-                Some((speed(Wave::P)? / speed(Wave::S)? - t.ratio) / t.ratio)
-            }
-            ResponseName::PsPhaseRatio => Some(speed(Wave::P)? / speed(Wave::S)?),
-            ResponseName::CPPhase => Some(speed(Wave::P)?),
-            ResponseName::CSPhase => Some(speed(Wave::S)?),
-            ResponseName::CPPhaseResidual => Some((speed(Wave::P)? - t.c_p) / t.c_p),
-            ResponseName::CSPhaseResidual => Some((speed(Wave::S)? - t.c_s) / t.c_s),
-            _ => None,
-        };
-        if let Some(v) = phased {
-            out.push(v);
-            continue;
-        }
-        let Some(a) = analysis else {
-            return Err("no arrival analysis of the run".into());
-        };
         match n {
+            ResponseName::PsPhaseRatioResidual => {
+                out.push((speed(Wave::P)? / speed(Wave::S)? - t.ratio) / t.ratio)
+            }
+            ResponseName::PsPhaseRatio => out.push(speed(Wave::P)? / speed(Wave::S)?),
+            ResponseName::CPPhase => out.push(speed(Wave::P)?),
+            ResponseName::CSPhase => out.push(speed(Wave::S)?),
+            ResponseName::CPPhaseResidual => out.push((speed(Wave::P)? - t.c_p) / t.c_p),
+            ResponseName::CSPhaseResidual => out.push((speed(Wave::S)? - t.c_s) / t.c_s),
             ResponseName::PsRatioResiduals | ResponseName::PsRatios => {
+                let a = arrivals()?;
                 for r in &a.ratios_ps {
                     let v = r.ratio.ok_or_else(|| {
                         let rec = a.receivers.iter().find(|x| x.id == r.id);
@@ -222,6 +214,7 @@ pub fn evaluate(
                 }
             }
             ResponseName::PrRatioResiduals | ResponseName::PrRatios => {
+                let a = arrivals()?;
                 for r in &a.ratios_pr {
                     let v = r.ratio.ok_or_else(|| {
                         let rec = a.receivers.iter().find(|x| x.id == r.id);
@@ -240,20 +233,27 @@ pub fn evaluate(
                     });
                 }
             }
-            ResponseName::CP => out.push(fit(&a.p, "P")?),
-            ResponseName::CS => out.push(fit(&a.s, "S")?),
-            ResponseName::CR => out.push(fit(&a.r, "R")?),
-            ResponseName::PsRatio => out.push(fit(&a.p, "P")? / fit(&a.s, "S")?),
-            ResponseName::PrRatio => out.push(fit(&a.p_surface, "surface P")? / fit(&a.r, "R")?),
-            ResponseName::PoissonPs => {
-                out.push(a.poisson_ps.ok_or("no Poisson's ratio from P and S")?)
+            ResponseName::CP => out.push(fit(&arrivals()?.p, "P")?),
+            ResponseName::CS => out.push(fit(&arrivals()?.s, "S")?),
+            ResponseName::CR => out.push(fit(&arrivals()?.r, "R")?),
+            ResponseName::PsRatio => {
+                out.push(fit(&arrivals()?.p, "P")? / fit(&arrivals()?.s, "S")?)
             }
-            ResponseName::PoissonPr => {
-                out.push(a.poisson_pr.ok_or("no Poisson's ratio from P and R")?)
+            ResponseName::PrRatio => {
+                out.push(fit(&arrivals()?.p_surface, "surface P")? / fit(&arrivals()?.r, "R")?)
             }
-            ResponseName::CPResidual => out.push((fit(&a.p, "P")? - t.c_p) / t.c_p),
-            ResponseName::CSResidual => out.push((fit(&a.s, "S")? - t.c_s) / t.c_s),
-            _ => unreachable!("phase responses are handled above"),
+            ResponseName::PoissonPs => out.push(
+                arrivals()?
+                    .poisson_ps
+                    .ok_or("no Poisson's ratio from P and S")?,
+            ),
+            ResponseName::PoissonPr => out.push(
+                arrivals()?
+                    .poisson_pr
+                    .ok_or("no Poisson's ratio from P and R")?,
+            ),
+            ResponseName::CPResidual => out.push((fit(&arrivals()?.p, "P")? - t.c_p) / t.c_p),
+            ResponseName::CSResidual => out.push((fit(&arrivals()?.s, "S")? - t.c_s) / t.c_s),
         }
     }
     Ok(out)
