@@ -99,7 +99,7 @@ fn velocity_picks_match_long_wave_speeds_and_the_rayleigh_speed() {
     let (p, s, r) = (velocity(&an.p), velocity(&an.s), velocity(&an.r));
     // Acceptance: P within 1%, S (buried line) within 2% of the long-wave speeds, R within 2%
     // of the continuum Rayleigh speed of those speeds. Measured: P −0.35%, S +0.17%,
-    // R −0.73%. The lattice's own free surface slows R (physics.md: c_R ≈ 0.90 c_S, 1% below
+    // R −0.73%. The lattice's own free surface slows R (docs/physics.md: c_R ≈ 0.90 c_S, 1% below
     // the continuum, at kd_R ≈ 0.13 for Table 2); measured −2.0% at kd_R = 0.32 (d = 0.1 mm)
     // and −0.7% at kd_R = 0.16 (d = 0.05 mm, here), so R is what sets the spacing.
     eprintln!(
@@ -222,7 +222,7 @@ fn dispersion_phase_velocities_match_bloch_and_eq32_gives_negative_l_squared() {
     let top = st.frequencies.last().unwrap();
     assert!(top.s.c_bloch_km_s / st.c_s_relaxed < 0.975);
     // Eq. 32 on the simulated S points: the lattice's S branch curves downwards, so l² < 0
-    // (physics.md: a free fit gives l² ≈ −0.047 d² for Table 2 over 0.5–4 MHz along a bond;
+    // (docs/physics.md: a free fit gives l² ≈ −0.047 d² for Table 2 over 0.5–4 MHz along a bond;
     // here kd spans 0.3–1.2). c₀ tends to the relaxed c_S.
     let Eq32Outcome::Fitted(f) = &st.eq32_s else {
         panic!("{:?}", st.eq32_s)
@@ -388,7 +388,7 @@ fn theory_cli_writes_self_consistent_csv() {
         rows += 1;
     }
     assert_eq!(rows, 7);
-    // Table 2 in the relaxed limit (ξ = 0.2): c_R/c_S = 0.911 (physics.md).
+    // Table 2 in the relaxed limit (ξ = 0.2): c_R/c_S = 0.911 (docs/physics.md).
     let out = mlsm()
         .args(["theory", "rayleigh", "--cp", "3.4687", "--cs", "2.1242"])
         .output()

@@ -40,12 +40,12 @@
 //!
 //! Comparison: k_Bloch(ω) on the semi-discrete lattice, and k_leapfrog(ω) of the time-stepped
 //! lattice, whose mode of wave vector k oscillates at ω̃ with sin(ω̃Δt/2) = (Δt/2)Ω(k)
-//! (physics.md), i.e. k_leapfrog(ω) = k_Bloch((2/Δt) sin(ωΔt/2)).
+//! (docs/physics.md), i.e. k_leapfrog(ω) = k_Bloch((2/Δt) sin(ωΔt/2)).
 //!
 //! # Eq. 32 and MCST
 //! The S points (k, ω) are fitted with ω² = k²c₀²(1 + l²k²) ([`fit_eq32`]), with σ_k the
 //! standard errors of k when every point has one (else equal weights). A negative l² is
-//! reported as such (the lattice's S branch softens: physics.md). The MCST phase speed at
+//! reported as such (the lattice's S branch softens: docs/physics.md). The MCST phase speed at
 //! each ω is given for the fitted (c₀, l) when l² > 0, and for the relaxed long-wave c_S with
 //! the comparison length `mcst_l_mm` (the paper's l = 71.32 µm by default; not a target).
 

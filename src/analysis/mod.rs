@@ -18,7 +18,7 @@
 //! two buried receivers are analysed and `surface` otherwise. It depends only on the receiver
 //! layout, never on the picks, so the number of responses is fixed before a run. Buried
 //! receivers are preferred because at the surface the transverse component is the vertical
-//! one, which the Rayleigh pulse dominates (physics.md: the big surface pulse is R, not S):
+//! one, which the Rayleigh pulse dominates (docs/physics.md: the big surface pulse is R, not S):
 //! S onsets picked there measure the R/S complex. P and S are fitted over the same group, so
 //! the intercepts removed in the ratios come from the same kind of pulse.
 //!

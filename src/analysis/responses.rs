@@ -16,7 +16,7 @@
 //! The phase velocities come from [`super::dispersion::phase_at_source_frequency`]: the
 //! windowed Fourier phase at f along the buried ray, its least-squares slope k, c = 2πf/k.
 //! Unlike first arrivals, which travel at the fastest group velocity in the band (never
-//! slower than the relaxed c_S, so c_P/c_S ≤ √3 for any inputs: physics.md), the phase
+//! slower than the relaxed c_S, so c_P/c_S ≤ √3 for any inputs: docs/physics.md), the phase
 //! velocity at f falls as f approaches the lower S branch's cut-off ω_c. That is how a
 //! ratio such as copper's 1.9304 is reachable at all.
 //!

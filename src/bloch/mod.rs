@@ -7,7 +7,7 @@
 //! H_θθ = Σ_p Ks (d²/2)(1 + cos φ_p)
 //! H(k) v = Ω² diag(m, m, I) v
 //! ```
-//! (physics.md, derived from the bond law of Eqs. 45–50 with u_j = U e^{ik·x_j}). The eigenvalue
+//! (docs/physics.md, derived from the bond law of Eqs. 45–50 with u_j = U e^{ik·x_j}). The eigenvalue
 //! problem is reduced to standard Hermitian form with D^{-1/2} H D^{-1/2} and solved with nalgebra.
 //! `2(1 − cos φ)` is evaluated as `4 sin²(φ/2)` so small-k results keep full relative accuracy.
 //!
@@ -266,7 +266,7 @@ impl LatticeParams {
     /// Computed from H(εk̂)/ε² at ε d = 1e-6, where the truncation error of the expansion is
     /// O(ε²d²) ≈ 1e-12: frozen = eig(H_uu)/m; relaxed = eig(H_uu − H_uθ H_θθ⁻¹ H_θu)/m, the
     /// static condensation of θ, which is the exact k → 0 limit of the acoustic branches for
-    /// any finite I (physics.md: the two limits do not commute).
+    /// any finite I (docs/physics.md: the two limits do not commute).
     pub fn long_wave(&self, angle: f64) -> LongWave {
         let eps = 1e-6 / self.d;
         let (kx, ky) = (eps * angle.cos(), eps * angle.sin());
@@ -313,7 +313,7 @@ impl LatticeParams {
 mod tests {
     use super::*;
 
-    /// Table 2 of the paper in the units of physics.md.
+    /// Table 2 of the paper in the units of docs/physics.md.
     pub(crate) fn table2() -> LatticeParams {
         LatticeParams {
             d: 0.08,
@@ -444,7 +444,7 @@ mod tests {
         assert!((om.omega - 100.13).abs() <= 0.01, "Ω_max = {}", om.omega);
         let dt_ns = 2.0 / om.omega * 1000.0;
         assert!((dt_ns - 19.97).abs() <= 0.01, "Δt_cr = {dt_ns} ns");
-        // physics.md: the maximum sits at the M point, |k| = 2π/(√3 d).
+        // docs/physics.md: the maximum sits at the M point, |k| = 2π/(√3 d).
         let kmag = (om.k.0.powi(2) + om.k.1.powi(2)).sqrt();
         let m_point = 2.0 * std::f64::consts::PI / (3f64.sqrt() * p.d);
         let near_m = (0..6).any(|r| {

@@ -4,7 +4,7 @@
 //!   Eqs. 33–34, the phase and group speeds (Eqs. 30, 35) and their dimensionless forms
 //!   c₂*, c_g* (Eqs. 37–38), against ω.
 //! - `ratio-vs-xi`: the lattice's long-wave c_P/c_S against ξ = Ks/Kn (Fig. 7) in both
-//!   rotation limits, relaxed (Eq. 71) and frozen (physics.md), with Poisson's ratio (Eq. 75).
+//!   rotation limits, relaxed (Eq. 71) and frozen (docs/physics.md), with Poisson's ratio (Eq. 75).
 //! - `poisson-vs-ratio`: Poisson's ratio against c_P/c_S, Eq. 75 (Fig. 10).
 //! - `rayleigh`: the 2-D isotropic Rayleigh speed, c_R/c_S against c_P/c_S, or c_R for given
 //!   c_P and c_S.

@@ -1,6 +1,6 @@
 //! Configuration: raw TOML (serde, `deny_unknown_fields`) → validated [`Setup`].
 //!
-//! Units follow physics.md: mm, µs, mg; stiffness kN/mm (1 GPa·m = 1000 kN/mm); inertia
+//! Units follow docs/physics.md: mm, µs, mg; stiffness kN/mm (1 GPa·m = 1000 kN/mm); inertia
 //! mg·mm²; density kg/m³ of the 2D cell at 1 m thickness. Every physical field's unit is stated
 //! on the field. Validation happens once, here; everything downstream trusts a `Setup`.
 

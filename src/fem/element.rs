@@ -17,7 +17,7 @@
 //! w/2 (the relaxed limit, I → 0 or Ω ≪ Ω_r) the antisymmetric part cancels and λ, µ are Eqs.
 //! 66–67. When θ stays 0 (the frozen limit, the paper's classical I → ∞ LSM) the shear springs
 //! also resist the rigid rotation: ½η w² with η = √3 Ks/2, so that a shear wave sees
-//! µ + η = √3 (Kn + 3Ks)/4 — the frozen c_S of physics.md.
+//! µ + η = √3 (Kn + 3Ks)/4 — the frozen c_S of docs/physics.md.
 //! Every triangle of the lattice is one of the six "wedges" of a node: wedge `e` has the node
 //! at the origin and its neighbours along directions `e` and `e + 1` (60° apart, CCW). Because
 //! the element rows sum to zero (a rigid translation strains nothing), the force on a node is

@@ -7,7 +7,7 @@
 //!   constant-strain) elements; a periodic box is meshed everywhere.
 //! - Material: plane elasticity with the 2D Lamé constants of paper Eqs. 66–67,
 //!   λ = √3 (Kn − Ks)/4, µ = √3 (Kn + Ks)/4 (kN/mm: force per length at unit thickness,
-//!   1 GPa·m = 1000 kN/mm as in physics.md), and the cell density ρ_cell = m/(√3 d²/2)
+//!   1 GPa·m = 1000 kN/mm as in docs/physics.md), and the cell density ρ_cell = m/(√3 d²/2)
 //!   (mg/mm²): [`Continuum::Relaxed`], the LSM with its rotation relaxed. With
 //!   [`Continuum::FrozenRotation`] the energy gains ½η(∂_x u_y − ∂_y u_x)², η = √3 Ks/2: the
 //!   Cauchy–Born continuum of the lattice with θ held at 0 (the classical, I → ∞ LSM), whose
@@ -31,7 +31,7 @@
 //!
 //! # Relation to the lattice
 //! Long waves travel at c_P = √((λ + 2µ)/ρ) and c_S = √(µ/ρ), the LSM's c_P and its *relaxed*
-//! c_S (physics.md); with the frozen-rotation material c_S = √((µ + η)/ρ), the LSM's frozen c_S. With Ks = 0 the interior P1 stencil equals the central-spring lattice
+//! c_S (docs/physics.md); with the frozen-rotation material c_S = √((µ + η)/ρ), the LSM's frozen c_S. With Ks = 0 the interior P1 stencil equals the central-spring lattice
 //! stiffness exactly (each triangle acts as three springs Kn/2 along its edges); on a free
 //! edge a bond belongs to one triangle only, so the FEM edge is half as stiff as the LSM's.
 //! The FEM has no rotational degree of freedom: traces and snapshots report in θ's place the

@@ -275,7 +275,7 @@ impl FemModel {
     }
 
     /// Stress `[σ_xx, σ_yy, σ_xy]` (kN/mm, i.e. force per length at unit thickness;
-    /// ÷ 1000 for GPa at the 1 m thickness of physics.md) from a displacement gradient:
+    /// ÷ 1000 for GPa at the 1 m thickness of docs/physics.md) from a displacement gradient:
     /// the symmetric part σ = λ tr ε I + 2µ ε (with η > 0 the antisymmetric part
     /// ±η(∂_x u_y − ∂_y u_x) is left out).
     pub(crate) fn stress_of(&self, g: [[f64; 2]; 2]) -> [f64; 3] {

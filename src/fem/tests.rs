@@ -9,7 +9,7 @@ use crate::bloch::LatticeParams;
 use crate::lattice::{Domain, EdgeCondition, Lattice, DIRECTIONS, FULL_MASK, SQRT3_2};
 use crate::sim::{Source, SourceMode, Wavelet};
 
-/// Table 2 inputs (physics.md units).
+/// Table 2 inputs (docs/physics.md units).
 const D: f64 = 0.08;
 const M: f64 = 49.72;
 const KN: f64 = 77_890.0;
@@ -174,7 +174,7 @@ fn long_wave_speeds_are_the_continuum_and_lsm_relaxed_speeds() {
     let rho = M / (3f64.sqrt() * 0.5 * D * D);
     let cp = ((lambda + 2.0 * mu) / rho).sqrt();
     let cs = (mu / rho).sqrt();
-    // Cross-check the formulas of physics.md: c_P² = 3(3Kn+Ks)d²/(8m), c_S² = 3(Kn+Ks)d²/(8m).
+    // Cross-check the formulas of docs/physics.md: c_P² = 3(3Kn+Ks)d²/(8m), c_S² = 3(Kn+Ks)d²/(8m).
     assert!((cp * cp - 3.0 * (3.0 * KN + KS) * D * D / (8.0 * M)).abs() < 1e-12 * cp * cp);
     assert!((cs * cs - 3.0 * (KN + KS) * D * D / (8.0 * M)).abs() < 1e-12 * cs * cs);
     for i in 0..12 {

@@ -2,7 +2,7 @@
 //!
 //! Nodes sit on rows `j` (y increasing with `j`, spacing `h = √3 d / 2`). Every other row is
 //! shifted by `d/2`, so each node has six neighbours along 0°, 60°, …, 300° (paper Fig. 3,
-//! physics.md "Lattice"). Storage is a padded rectangular grid in structure-of-arrays form: node
+//! docs/physics.md "Lattice"). Storage is a padded rectangular grid in structure-of-arrays form: node
 //! `(i, j)` lives at index `(j + 1) * stride + (i + 1)` with one ghost column on each side and one
 //! ghost row below and above. Ghosts and grid points outside the domain never move (their
 //! displacement stays zero) and carry no bonds, so the force kernel can read any neighbour

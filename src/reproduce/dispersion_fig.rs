@@ -393,7 +393,7 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
     let _ = writeln!(
         md,
         "Why l² < 0: the lattice's long-wave S dispersion is v²/c_S² = 1 + βk² with β = β_lattice − I/(4m) = \
-         −d²/72 − I/(4m) = {} d² along a bond (physics.md): both the discreteness and the rotational inertia *soften* S, \
+         −d²/72 − I/(4m) = {} d² along a bond (docs/physics.md): both the discreteness and the rotational inertia *soften* S, \
          so the exact branch bends below the classical line (panels b, d), whereas Eq. 32 with l² > 0 stiffens it (the \
          MCST curve with the paper's l lies above). A free fit therefore returns l² ≈ β; the higher-order terms over this \
          k range move it to {} d². The paper's positive l and its statement that the lattice's S is faster than the \

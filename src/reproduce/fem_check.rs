@@ -7,8 +7,8 @@
 //! sponge, as the `paper-table2` preset), Table 2's springs (Kn = 77.89 GPa·m, ξ = 0.2) at
 //! copper's cell density (8970 kg/m³, so m = 49.72 mg at d = 0.08 mm and 77.69 mg at
 //! d = 0.1 mm), Cundall damping ζ = 0.06, Δt = 10 ns, and the paper's Ricker (T = 0.5 µs,
-//! f = 2 MHz) with a delay t₀ = 0.5 µs so that it starts at rest (u(0) ≈ 2e-10·A0 instead of
-//! the formula's 0.33·A0, physics.md; the wavelet centre is at t_c = 0.75 µs). The receiver is
+//! f = 2 MHz) with a delay t₀ = 0.5 µs so that it starts at rest (|u(0)| ≈ 1e-8·A0 instead of
+//! the formula's 0.33·A0, docs/physics.md; the wavelet centre is at t_c = 0.75 µs). The receiver is
 //! the surface node 10 mm from the source. Both scales use the paper's d = 0.1 mm and R (the
 //! window below needs R); quick runs 7 µs instead of the paper's 10 µs.
 //!
@@ -296,7 +296,7 @@ pub fn snapshots(scale: Scale) -> Result<StudyOutput, ReproduceError> {
          The paper reads 1.63 off (a) and 1.93 off (b). Here the order is the other way round and neither reaches \
          √3: freezing the rotation *stiffens* S (factor √((1+3ξ)/(1+ξ)) = {}), so the I → ∞ model has the *lower* \
          ratio, and the Table 2 inertia is in the relaxed regime, whose ratio is Eq. 71's {}. A ratio above √3 needs \
-         a source band close to Ω_r (physics.md); this Ricker is not.\n",
+         a source band close to Ω_r (docs/physics.md); this Ricker is not.\n",
         f(t, 2),
         f(cp * t, 1),
         f(csf * t, 1),
@@ -315,7 +315,7 @@ pub fn snapshots(scale: Scale) -> Result<StudyOutput, ReproduceError> {
             tolerance: 1e-9,
             cause: format!(
                 "The paper's 1.63 is the relaxed ratio √((3+ξ)/(1+ξ)) of Eq. 71; with I → ∞ the rotation is frozen and \
-                 c_S rises by √((1+3ξ)/(1+ξ)) = {}, giving √((3+ξ)/(1+3ξ)) = {} (physics.md).",
+                 c_S rises by √((1+3ξ)/(1+ξ)) = {}, giving √((3+ξ)/(1+3ξ)) = {} (docs/physics.md).",
                 f(csf / csr, 4),
                 f(cp / csf, 4)
             ),
@@ -1083,7 +1083,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
          cross-correlation: its best lag there is one Ricker period off. An earlier version of this report compared \
          that side lobe, 0.50 µs, with Rayleigh's formula for (c_P, c_S,frozen), 0.50 µs; both were wrong.)\n\
          - **The relaxed LSM's surface wave is slower than the Eqs. 66–67 FEM's** (L2 = {} before reflections): the \
-         lattice's own surface wave is dispersive, 10–18 % slower than bulk S over 0.5–4 MHz (physics.md) against the \
+         lattice's own surface wave is dispersive, 10–18 % slower than bulk S over 0.5–4 MHz (docs/physics.md) against the \
          continuum's c_R/c_S = {}, and the Table 2 rotation softens S further (Ω_r = {} rad/µs at this d). The FEM's \
          surface layer disperses differently. This is a property of the discretisations at kd_S = {}, not an error of \
          either.\n",

@@ -13,7 +13,7 @@
 //!   m from copper's cell density (8970 kg/m³), I = I⁰ = m d²/8.
 //! - **Picking model** (Figs. 7, 10, 11): the same half-disc with a buried line of receivers
 //!   at 45° below the surface (S cannot be picked on the surface line, which the Rayleigh
-//!   pulse dominates: physics.md) plus a surface line for the Rayleigh peak, and a Ricker
+//!   pulse dominates: docs/physics.md) plus a surface line for the Rayleigh peak, and a Ricker
 //!   delayed to start at rest (the paper's starts at u(0) = 0.33·A0). Full: R = 20 mm,
 //!   d = 0.08 mm, 2 MHz, receivers 4–14 mm. Quick: R = 12 mm, d = 0.2 mm, 1 MHz (so that the
 //!   source sits at the same fraction of the rotational resonance Ω_r as the full model's),
@@ -44,7 +44,7 @@ use crate::theory::{self, RotationLimit};
 pub const COPPER_RATIO: f64 = 1.9304;
 /// I/I⁰ standing for "without rotation" (frozen rotation at the source frequencies).
 pub const FROZEN_INERTIA_RATIO: f64 = 1.0e4;
-/// Table 2 (physics.md's reading): d (mm), m (mg), I (mg·mm²), Kn (kN/mm), ξ, ζ.
+/// Table 2 (docs/physics.md's reading): d (mm), m (mg), I (mg·mm²), Kn (kN/mm), ξ, ζ.
 pub const TABLE2: Table2 = Table2 {
     d: 0.08,
     mass: 49.72,
@@ -562,7 +562,7 @@ pub fn table2(_scale: Scale) -> Result<StudyOutput, ReproduceError> {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "Table 2 read as in physics.md: d = 0.08 mm, m = 49.72 mg, I = 0.04 mg·mm², Kn = 77.89 GPa·m \
+        "Table 2 read as in docs/physics.md: d = 0.08 mm, m = 49.72 mg, I = 0.04 mg·mm², Kn = 77.89 GPa·m \
          (= 77 890 kN/mm), Ks = 15.58 GPa·m, ζ = 0.12. The lattice's exact long-wave speeds \
          (Bloch): c_P = {} km/s, c_S = {} km/s (rotation relaxed) and {} km/s (frozen); \
          Ω_r = {} rad/µs; Ω_max = {} rad/µs; Δt_cr = {} ns.",
@@ -790,6 +790,22 @@ pub fn fig04_05(scale: Scale) -> Result<StudyOutput, ReproduceError> {
         } else {
             let w = run.setup.source.map(|s| s.wavelet);
             let jump = w.map(|w| w.initial_jump()).unwrap_or(0.0);
+            // The same wavelet delayed by the picking runs' t0 = 0.5 µs.
+            let delayed_jump = match w {
+                Some(crate::sim::Wavelet::Ricker {
+                    amplitude,
+                    frequency,
+                    period,
+                    ..
+                }) => crate::sim::Wavelet::Ricker {
+                    amplitude,
+                    frequency,
+                    period,
+                    delay: 0.5,
+                }
+                .initial_jump(),
+                _ => f64::NAN,
+            };
             let fpk = peaks.first().map(|p| p.0).unwrap_or(f64::NAN);
             out.rows.push(row(
                 "fig05_ricker_spectrum_peak",
@@ -816,9 +832,10 @@ pub fn fig04_05(scale: Scale) -> Result<StudyOutput, ReproduceError> {
                 jump,
                 "A0",
                 TOL_EXACT,
-                "The picking runs (Figs. 7, 10, 11) delay the Ricker by t0 = 0.5 µs so that it \
-                 starts at rest (u(0) = 1e-6·A0); Figs. 4–6 and 8 use Eq. 61 as written."
-                    .to_string(),
+                format!(
+                    "The picking runs (Figs. 7, 10, 11) delay the Ricker by t0 = 0.5 µs so that it \
+                     starts at rest (|u(0)| = {delayed_jump:.1e}·A0); Figs. 4–6 and 8 use Eq. 61 as written."
+                ),
             ));
         }
         let _ = writeln!(

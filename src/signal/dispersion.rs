@@ -470,7 +470,7 @@ mod tests {
     fn lattice_s_branch_gives_negative_l_squared() {
         // The exact Bloch S branch of the Table 2 lattice (d = 0.08 mm,
         // m = 49.72 mg, I = 0.04 mg·mm², Kn = 77 890, Ks = 15 580 kN/mm) along a
-        // bond at f = 0.5…4 MHz. physics.md: v²/c_S² = 1 + βk² with
+        // bond at f = 0.5…4 MHz. docs/physics.md: v²/c_S² = 1 + βk² with
         // β = −d²/72 − I/(4m) ≈ −0.045 d² at small k, and a free fit over
         // 0.5–4 MHz gives l² ≈ −0.047 d² (quoted to two digits, so ±0.001 d²;
         // measured here −0.0471 d²). kd reaches 0.95 at 4 MHz, which is why the

@@ -1,6 +1,6 @@
 //! The force and leapfrog kernel: one pass over the lattice per time step.
 //!
-//! For each node, the forces and the moment of its six bonds (Eqs. 45–50, physics.md):
+//! For each node, the forces and the moment of its six bonds (Eqs. 45–50, docs/physics.md):
 //! ```text
 //! u_n = (u_i − u_j)·n,   u_s = (u_i − u_j)·s + (d/2)(θ_i + θ_j),   s = (−n_y, n_x)
 //! F_i = −(Kn u_n n + Ks u_s s),   M_i = −Ks u_s d/2

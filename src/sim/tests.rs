@@ -5,7 +5,7 @@ use super::*;
 use crate::bloch::LatticeParams;
 use crate::lattice::Domain;
 
-/// Table 2 inputs (physics.md units).
+/// Table 2 inputs (docs/physics.md units).
 const D: f64 = 0.08;
 const M: f64 = 49.72;
 const I: f64 = 0.04;

@@ -317,13 +317,13 @@ pub fn fig10_poisson_vs_ratio(
         .collect()
 }
 
-/// Test oracle: the exact Bloch S branches along a bond (physics.md, "Exact dispersion").
+/// Test oracle: the exact Bloch S branches along a bond (docs/physics.md, "Exact dispersion").
 #[cfg(test)]
 pub(crate) mod oracle {
     use super::LatticeLongWave;
 
     /// S-like and optical Bloch frequencies (rad/µs) at wave number `k` (1/mm)
-    /// along a bond, from physics.md's H(k) (an independent route: the 2×2
+    /// along a bond, from docs/physics.md's H(k) (an independent route: the 2×2
     /// (u_y, θ) block of H(k) v = Ω² diag(m, m, I) v, solved in closed form).
     pub(crate) fn bloch_s_branches(l: &LatticeLongWave, k: f64) -> (f64, f64) {
         let (kn, ks, d, m, i) = (l.kn, l.ks, l.spacing, l.mass, l.inertia);
@@ -378,7 +378,7 @@ pub(crate) mod oracle {
 mod tests {
     use super::*;
 
-    /// Table 2 as read in physics.md: d = 0.08 mm, m = 49.72 mg, I = 0.04 mg·mm²,
+    /// Table 2 as read in docs/physics.md: d = 0.08 mm, m = 49.72 mg, I = 0.04 mg·mm²,
     /// Kn = 77.89 GPa·m = 77 890 kN/mm, Ks = 15.58 GPa·m = 15 580 kN/mm.
     fn table2(inertia: f64) -> LatticeLongWave {
         LatticeLongWave::new(77_890.0, 15_580.0, 49.72, 0.08, inertia).unwrap()
@@ -386,7 +386,7 @@ mod tests {
 
     #[test]
     fn table2_speeds_match_physics_notes() {
-        // physics.md: c_P ≈ 3.469 km/s, c_S ≈ 2.124 km/s (relaxed),
+        // docs/physics.md: c_P ≈ 3.469 km/s, c_S ≈ 2.124 km/s (relaxed),
         // Ω_r ≈ 86.5 rad/µs, ρ_cell = copper's 8970 kg/m³ at 1 m thickness
         // (8970 mg/mm², quoted to 4 digits).
         let l = table2(0.04);

@@ -129,7 +129,7 @@ mod tests {
 
     #[test]
     fn table2_relaxed_ratio() {
-        // (c_P/c_S)² = 3.2/1.2 (ξ = 0.2, rotation relaxed). physics.md quotes
+        // (c_P/c_S)² = 3.2/1.2 (ξ = 0.2, rotation relaxed). docs/physics.md quotes
         // c_R/c_S ≈ 0.911; the root of x³ − 8x² + 18x − 10 = 0 is
         // x = 0.829 9…, η = 0.911 0….
         let r = (3.2f64 / 1.2).sqrt();
