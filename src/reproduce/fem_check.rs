@@ -21,6 +21,15 @@
 //!   rad/µs), so it is the *relaxed* limit, c_S = √(µ/ρ) — the same long-wave speeds as the
 //!   FEM with Eqs. 66–67.
 //!
+//! # The two FEMs
+//! The FEM of Eqs. 66–67 is the *relaxed* continuum; the classical (I → ∞) LSM's long-wave
+//! continuum is the *frozen-rotation* one, Eqs. 66–67 plus ½η w² with η = √3 Ks/2
+//! ([`crate::fem::Continuum`]). Both run on the same nodes. The acceptance of the cross-check is
+//! a refinement study (d = 0.1, 0.05 and, at full scale, 0.025 mm; ζ = 0 in both codes, since
+//! Cundall's damping is nonlinear): the classical LSM's difference from the frozen-rotation FEM
+//! must fall at an order of at least [`MIN_REFINEMENT_ORDER`], and from the Eqs. 66–67 FEM it
+//! must not.
+//!
 //! # The comparison window
 //! Reflections: the earliest wave that has touched the sponge (inner radius R − W) reaches
 //! the receiver at offset r after the path (R − W) + (R − W − r) at c_P, so the traces are
