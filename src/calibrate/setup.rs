@@ -14,6 +14,9 @@ use super::error::CalibrateError;
 const NL2SOL_AFCTOL: f64 = 1e-20;
 /// NL2SOL's internal `SCTOL` and floor of `RFCTOL` (`DV7DFL`: max(1e-10, ε^(2/3))).
 const NL2SOL_SCTOL: f64 = 1e-10;
+/// The built-in solver's relative finite-difference step when the deck sets no
+/// `fd_step_size` (see [`solver_settings`]).
+pub const BUILTIN_FD_STEP: f64 = 1e-7;
 /// NL2SOL's `LMAXS` default.
 const NL2SOL_LMAXS: f64 = 1.0;
 
@@ -285,7 +288,7 @@ fn expand(v: &[f64], n: usize) -> Vec<f64> {
 ///
 /// | setting | deck keyword (> 0) | default when unset or ≤ 0 |
 /// |---|---|---|
-/// | `convergence_tolerance` | `convergence_tolerance` | 1e-4 when unset; for a value ≤ 0, fp^(2/3) if > 1e-10, else 1e-10 |
+/// | `convergence_tolerance` | `convergence_tolerance` | unset: NL2SOL's `DV7DFL` default max(1e-10, ε^(2/3)) = 1e-10 (**Dakota passes 1e-4**); ≤ 0: fp^(2/3) if > 1e-10, else 1e-10, as Dakota |
 /// | `x_conv_tol` | `x_conv_tol` | √fp (1e-5) |
 /// | `false_conv_tol` | `false_conv_tol` | 100·fp if fp < 1e-4, else 1e-2 (1e-8) |
 /// | `absolute_conv_tol` | `absolute_conv_tol` | 1e-20 |
@@ -294,7 +297,18 @@ fn expand(v: &[f64], n: usize) -> Vec<f64> {
 /// | `initial_trust_radius` | `initial_trust_radius` | MINPACK's `factor·‖D x₀‖`, factor 1 (see [`Settings`]) |
 /// | `max_iterations` / `max_function_evaluations` | same | 100 / 1000 |
 /// | `jacobian` | `interval_type` | forward |
-/// | `fd_step` | `fd_step_size` (relative) | 1e-3 |
+/// | `fd_step` | `fd_step_size` (relative) | 1e-7 ([`BUILTIN_FD_STEP`]); **Dakota uses 1e-3** |
+///
+/// Two deliberate departures from Dakota, for decks that leave the keyword out (each reported
+/// as a note naming the keyword): Dakota hands NL2SOL its generic Minimizer default
+/// `convergence_tolerance` 1e-4 and differences with its generic `fd_step_size` 1e-3. With those,
+/// both solvers stop with about three correct digits on most NIST StRD problems (Dakota 24/54
+/// solved on the `defaults` decks of `scripts/nist-decks`, docs/nist.md); a 1e-3 forward
+/// difference alone moves the stationary point of a problem with non-zero residuals by
+/// O(1e-3) relative. The built-in solver instead uses NL2SOL's own default RFCTOL (`DV7DFL`, what
+/// NL2SOL itself takes when its caller sets none) and the step `√η` of Dennis & Schnabel (1983,
+/// §5.4) for residuals accurate to about a hundred ulps (η ≈ 1e-14). A deck that sets either
+/// keyword gets exactly that value.
 ///
 /// When fp is outside (ε, 1) NL2SOL keeps its own defaults: √ε, 100ε and 1e-10.
 pub fn solver_settings(
@@ -303,9 +317,15 @@ pub fn solver_settings(
     notes: &mut Vec<DeckWarning>,
 ) -> Result<Settings, CalibrateError> {
     let line = |names: &[&str]| keyword_line(deck_text, names);
-    let mut note = |name: &str, message: &str| {
+    // A note on keyword `name`, placed on its line, or on the line of `at`
+    // when the keyword is absent.
+    let mut note_at = |at: &str, name: &str, message: &str| {
+        let l = match line(&[name]) {
+            0 => line(&[at]),
+            l => l,
+        };
         notes.push(DeckWarning {
-            line: line(&[name]),
+            line: l,
             keyword: name.to_string(),
             message: message.to_string(),
         })
@@ -314,14 +334,33 @@ pub fn solver_settings(
     let eps = f64::EPSILON;
     let fp = m.effective_function_precision();
     let fp_in_range = fp > eps && fp < 1.0;
-    let rfctol = m.effective_convergence_tolerance().unwrap_or_else(|| {
+    // Unset `convergence_tolerance`: NL2SOL's own default RFCTOL
+    // max(1e-10, ε^(2/3)) = 1e-10, not Dakota's generic Minimizer default 1e-4
+    // (see the table above).
+    let nl2sol_rfctol = || {
         let t = fp.powf(2.0 / 3.0);
         if fp_in_range && t > NL2SOL_SCTOL {
             t
         } else {
             NL2SOL_SCTOL
         }
-    });
+    };
+    let rfctol = if m.convergence_tolerance.is_none() {
+        // NL2SOL's DV7DFL default, from the machine precision.
+        let t = eps.powf(2.0 / 3.0).max(NL2SOL_SCTOL);
+        note_at(
+            "nl2sol",
+            "convergence_tolerance",
+            &format!(
+                "unset: the built-in solver uses NL2SOL's own relative function tolerance {t:e} \
+                 (Dakota would pass its generic default 1e-4)"
+            ),
+        );
+        t
+    } else {
+        m.effective_convergence_tolerance()
+            .unwrap_or_else(nl2sol_rfctol)
+    };
     if rfctol >= 1.0 {
         return Err(CalibrateError::BadValue {
             line: line(&["convergence_tolerance"]),
@@ -365,8 +404,26 @@ pub fn solver_settings(
                         .into(),
                 });
             }
-            let first = g.step_for(0);
-            if g.step_size.iter().any(|s| *s != first) {
+            // Unset `fd_step_size`: a step for residuals computed to about a
+            // hundred ulps, √(100 ε) ≈ 1.5e-7 rounded to 1e-7 (Dennis &
+            // Schnabel's rule h = √η), not Dakota's 1e-3, whose
+            // forward-difference error limits the solution to about three
+            // digits.
+            let fd_given = keyword_line(deck_text, &["fd_step_size", "fd_gradient_step_size"]) > 0;
+            let first = if fd_given {
+                g.step_for(0)
+            } else {
+                note_at(
+                    "numerical_gradients",
+                    "fd_step_size",
+                    &format!(
+                        "unset: the built-in solver uses the relative step {BUILTIN_FD_STEP:e} \
+                         (Dakota would use 1e-3)"
+                    ),
+                );
+                BUILTIN_FD_STEP
+            };
+            if fd_given && g.step_size.iter().any(|s| *s != first) {
                 return Err(CalibrateError::Unsupported {
                     line: line(&["fd_step_size", "fd_gradient_step_size"]),
                     keyword: "fd_step_size".into(),
@@ -383,14 +440,16 @@ pub fn solver_settings(
                 });
             }
             match g.source {
-                GradientSource::Vendor => note(
+                GradientSource::Vendor => note_at(
+                    "vendor",
                     "vendor",
                     "the built-in solver forms its own finite differences, with the same steps as \
                      `method_source dakota`",
                 ),
                 GradientSource::Dakota {
                     ignore_bounds: true,
-                } => note(
+                } => note_at(
+                    "ignore_bounds",
                     "ignore_bounds",
                     "ignored: the built-in solver never evaluates outside the bounds",
                 ),
@@ -404,7 +463,8 @@ pub fn solver_settings(
         }
     };
     if m.speculative {
-        note(
+        note_at(
+            "speculative",
             "speculative",
             "ignored: finite differences are formed only when a step needs them",
         );
@@ -415,7 +475,8 @@ pub fn solver_settings(
         } else {
             "regression_diagnostics"
         };
-        note(
+        note_at(
+            kw,
             kw,
             "ignored: the covariance and 95% confidence intervals are always reported",
         );
@@ -458,18 +519,24 @@ responses
   no_hessians
 ";
 
-    /// Defaults are Dakota's (NL2SOLLeastSq.cpp with function_precision 1e-10): RFCTOL 1e-4,
-    /// XCTOL √1e-10 = 1e-5, XFTOL 100·1e-10 = 1e-8 (the values NL2SOL echoes, dakota.md §4).
+    /// Defaults are Dakota's (NL2SOLLeastSq.cpp with function_precision 1e-10): XCTOL
+    /// √1e-10 = 1e-5, XFTOL 100·1e-10 = 1e-8 (the values NL2SOL echoes, dakota.md §4), except the
+    /// two documented departures, each reported as a note: RFCTOL is NL2SOL's own 1e-10 (Dakota:
+    /// 1e-4) and the FD step 1e-7 (Dakota: 1e-3).
     #[test]
     fn default_settings_are_dakotas() {
         let deck = parse_deck(LINE).unwrap();
         let c = Calibration::new(&deck, None, LINE).unwrap();
         let s = &c.settings;
-        assert_eq!(s.convergence_tolerance, 1e-4);
+        assert_eq!(s.convergence_tolerance, 1e-10);
+        let noted: Vec<&str> = c.notes.iter().map(|n| n.keyword.as_str()).collect();
+        assert_eq!(noted, ["convergence_tolerance", "fd_step_size"]);
+        assert_eq!(c.notes[0].line, 2, "{}", c.notes[0]);
+        assert_eq!(c.notes[1].line, 13, "{}", c.notes[1]);
         assert!((s.x_conv_tol - 1e-5).abs() < 1e-20);
         assert!((s.false_conv_tol - 1e-8).abs() < 1e-22);
         assert_eq!(s.absolute_conv_tol, 1e-20);
-        assert_eq!(s.fd_step, 1e-3);
+        assert_eq!(s.fd_step, 1e-7);
         assert_eq!(s.jacobian, JacobianMethod::ForwardDifference);
         assert_eq!((s.max_iterations, s.max_function_evaluations), (100, 1000));
         assert_eq!(c.bounds.upper(), &[10.0, 1.5]);

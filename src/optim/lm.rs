@@ -9,19 +9,26 @@ use super::qr::{enorm, lmpar, QrFactor};
 use super::report::{
     BoundState, EvaluationCounts, IterationRecord, NoObserver, Observer, Report, Termination,
 };
+use super::secant::{secant_update, SymEigen};
 use super::settings::{JacobianMethod, Settings};
 use super::stats::{statistics_colmajor, Statistics, StatisticsUnavailable};
 
 /// Acceptance threshold on `ρ = actual / predicted reduction` (MINPACK 1e-4).
 const ACCEPT_RATIO: f64 = 1e-4;
+/// NL2SOL's `FUZZ` (`DV7DFL`): switch models when the other model's error
+/// in the predicted reduction, times this, is below the current model's.
+const SWITCH_FUZZ: f64 = 1.5;
 /// Trust-region shrink factor after a failed trial evaluation.
 const FAILURE_SHRINK: f64 = 0.25;
-/// `Δ₀ = factor·‖D x₀‖` (MINPACK's `factor`, documented range 0.1–100). 1
-/// lets the first step at most double `x` in the scaled norm, the cautious
-/// start NL2SOL also makes (`LMAX0 = 1`); MINPACK's usual 100 let BoxBOD's
-/// first step throw `b₂` to ~110, where `exp(−b₂x)` underflows and the
-/// problem is lost (see [`Settings::initial_trust_radius`]).
-const INITIAL_RADIUS_FACTOR: f64 = 1.0;
+/// `Δ₀ = factor·‖D x₀‖` (MINPACK's `factor`, documented range 0.1–100).
+/// 0.1, the cautious end of MINPACK's range, lets the first step change `x`
+/// by at most a tenth of its size in the scaled norm; NL2SOL starts small
+/// too (`LMAX0 = 1`) and lets the radius grow by doubling. MINPACK's usual
+/// 100 let BoxBOD's first step throw `b₂` to ~110, where `exp(−b₂x)`
+/// underflows; with 1, Bennett5 start 1 overshot into a curved valley far
+/// from the solution and crawled along it for 1000 iterations (see
+/// [`Settings::initial_trust_radius`] for the measurements).
+const INITIAL_RADIUS_FACTOR: f64 = 0.1;
 
 /// The bounded Levenberg–Marquardt solver: holds validated settings; the
 /// problem and the iteration state are separate.
@@ -121,17 +128,57 @@ fn validate_input<P: Residuals + ?Sized>(
     Ok(())
 }
 
+/// Which quadratic model of `½‖r(x + s)‖²` the step is taken from (NL2SOL's
+/// model switching, Dennis, Gay & Welsch 1981).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ModelKind {
+    /// `½‖r + J s‖²`: Hessian `JᵀJ`.
+    GaussNewton,
+    /// `½‖r‖² + gᵀs + ½ sᵀ(JᵀJ + S)s` with the secant `S`.
+    Augmented,
+}
+
+impl ModelKind {
+    fn other(self) -> Self {
+        match self {
+            Self::GaussNewton => Self::Augmented,
+            Self::Augmented => Self::GaussNewton,
+        }
+    }
+}
+
+/// The augmented model on the free set, scaled: `Ĥ = D⁻¹(JᵀJ + S)D⁻¹`,
+/// `ĝ = D⁻¹g`.
+struct Augmented {
+    eigen: SymEigen,
+    grad: Vec<f64>,
+}
+
 /// The linearised model on the current free set: pivoted QR of the free
-/// columns of `J` and `Qᵀ r`.
+/// columns of `J` and `Qᵀ r`; for the augmented model also the scaled
+/// `JᵀJ + S` of the free set.
 struct Model {
     free: Vec<usize>,
     qr: QrFactor,
     qtf: Vec<f64>,
     diag: Vec<f64>,
+    aug: Option<Augmented>,
+}
+
+/// Everything [`Model::new`] needs besides the free set.
+struct ModelInput<'a> {
+    jac: &'a [f64],
+    m: usize,
+    n: usize,
+    r: &'a [f64],
+    diag: &'a [f64],
+    grad: &'a [f64],
+    smat: &'a [f64],
 }
 
 impl Model {
-    fn new(jac: &[f64], m: usize, free: Vec<usize>, r: &[f64], diag: &[f64]) -> Self {
+    fn new(inp: &ModelInput, free: Vec<usize>, kind: ModelKind) -> Self {
+        let (jac, m, r, diag) = (inp.jac, inp.m, inp.r, inp.diag);
         let k = free.len();
         // Pad with zero rows when m < k (an under-determined problem); zero
         // rows change neither the least-squares problem nor its solution.
@@ -144,12 +191,74 @@ impl Model {
         let mut rp = r.to_vec();
         rp.resize(rows, 0.0);
         let qtf = qr.qt_mul(&rp);
-        let diag = free.iter().map(|&j| diag[j]).collect();
+        let diag: Vec<f64> = free.iter().map(|&j| diag[j]).collect();
+        let aug = (kind == ModelKind::Augmented).then(|| {
+            let n = inp.n;
+            let mut h = vec![0.0; k * k];
+            for (a, &ja) in free.iter().enumerate() {
+                for (b, &jb) in free.iter().enumerate().skip(a) {
+                    let jtj: f64 = jac[ja * m..(ja + 1) * m]
+                        .iter()
+                        .zip(&jac[jb * m..(jb + 1) * m])
+                        .map(|(x, y)| x * y)
+                        .sum();
+                    let v = (jtj + inp.smat[ja * n + jb]) / (diag[a] * diag[b]);
+                    h[a * k + b] = v;
+                    h[b * k + a] = v;
+                }
+            }
+            Augmented {
+                eigen: SymEigen::new(&h, k),
+                grad: free
+                    .iter()
+                    .zip(&diag)
+                    .map(|(&j, d)| inp.grad[j] / d)
+                    .collect(),
+            }
+        });
         Self {
             free,
             qr,
             qtf,
             diag,
+            aug,
+        }
+    }
+
+    fn kind(&self) -> ModelKind {
+        if self.aug.is_some() {
+            ModelKind::Augmented
+        } else {
+            ModelKind::GaussNewton
+        }
+    }
+
+    /// Fraction of `‖r‖²` the full step of this model would remove
+    /// (NL2SOL's `NREDUC / F`): `gᵀH⁻¹g/‖r‖²`; `None` for an augmented
+    /// model that is not positive definite (NL2SOL then has no relative
+    /// function test).
+    fn newton_fraction(&self, fnorm: f64) -> Option<f64> {
+        match &self.aug {
+            None => Some(self.gauss_newton_fraction(fnorm)),
+            Some(a) => a
+                .eigen
+                .inverse_quadratic(&a.grad)
+                .map(|q| q / (fnorm * fnorm)),
+        }
+    }
+
+    /// The step of this model (free-set order) for radius `delta`: Moré's
+    /// LM step for the Gauss–Newton model (`par` is the initial estimate on
+    /// input and the parameter used on output), the exact trust-region step
+    /// for the augmented model (`par` = its multiplier on output).
+    fn model_step(&self, delta: f64, par: &mut f64) -> Vec<f64> {
+        match &self.aug {
+            None => self.step(delta, par),
+            Some(a) => {
+                let (s, lam) = a.eigen.trust_step(&a.grad, delta);
+                *par = lam;
+                s.iter().zip(&self.diag).map(|(v, d)| v / d).collect()
+            }
         }
     }
 
@@ -220,6 +329,61 @@ fn reldx(x: &[f64], x1: &[f64]) -> f64 {
         }
     }
     worst
+}
+
+/// `J v` (`J` column-major `m × n`).
+fn j_mul(jac: &[f64], m: usize, v: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; m];
+    for (j, &vj) in v.iter().enumerate() {
+        if vj != 0.0 {
+            for (o, &a) in out.iter_mut().zip(&jac[j * m..(j + 1) * m]) {
+                *o += a * vj;
+            }
+        }
+    }
+    out
+}
+
+/// `Jᵀ w` (`J` column-major `m × n`).
+fn jt_mul(jac: &[f64], m: usize, n: usize, w: &[f64]) -> Vec<f64> {
+    (0..n)
+        .map(|j| {
+            jac[j * m..(j + 1) * m]
+                .iter()
+                .zip(w)
+                .map(|(a, b)| a * b)
+                .sum()
+        })
+        .collect()
+}
+
+/// What the next iteration needs from the last accepted step: the S update
+/// and NL2SOL's gradient tests.
+struct LastStep {
+    step: Vec<f64>,
+    /// `J_oldᵀ r_new`.
+    jtr: Vec<f64>,
+    /// The gradient `J_oldᵀ r_old` at the old point.
+    g: Vec<f64>,
+    /// The model Hessian times the step (`JᵀJ s`, plus `S s` for the
+    /// augmented model).
+    hs: Vec<f64>,
+    /// Whether the ratio left MINPACK's radius unchanged (¼ < ρ < ¾).
+    gradient_tests: bool,
+}
+
+/// `S v` (`S` row-major `n × n`).
+fn sym_mul(smat: &[f64], n: usize, v: &[f64]) -> Vec<f64> {
+    (0..n)
+        .map(|i| (0..n).map(|j| smat[i * n + j] * v[j]).sum())
+        .collect()
+}
+
+/// `vᵀ S v` (`S` row-major `n × n`).
+fn quad(smat: &[f64], n: usize, v: &[f64]) -> f64 {
+    (0..n)
+        .map(|i| v[i] * (0..n).map(|j| smat[i * n + j] * v[j]).sum::<f64>())
+        .sum()
 }
 
 struct Run<'a, P: ?Sized> {
@@ -339,6 +503,12 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
         let mut first = true;
         let mut delta = 0.0;
         let mut par = 0.0;
+        // The secant S of the augmented model (row-major n × n), the model
+        // in use, and what the S update needs from the last accepted step:
+        // the step and J_oldᵀ r_new.
+        let mut smat = vec![0.0; n * n];
+        let mut kind = ModelKind::GaussNewton;
+        let mut pending: Option<LastStep> = None;
 
         let termination = 'outer: loop {
             if 0.5 * fnorm * fnorm <= s.absolute_conv_tol {
@@ -372,33 +542,60 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     None => INITIAL_RADIUS_FACTOR,
                 };
             }
+            let g = jt_mul(&jac, m, n, &r);
+            // Secant update of S with the new Jacobian (NL2SOL DG7LIT):
+            // y# = g⁺ − J_oldᵀr⁺, weighting vector J⁺ᵀJ⁺s + y#.
+            if let Some(last) = pending.take() {
+                let step = &last.step;
+                // NL2SOL's gradient tests (DG7LIT, TUNER4/TUNER5) after a
+                // step whose ratio left MINPACK's radius unchanged: double
+                // the radius when the model's gradient at the new point was
+                // accurate, or when f still falls steeply along the step
+                // (the step stopped short, as along a curved valley).
+                if last.gradient_tests {
+                    let dinv = |v: &[f64]| -> f64 {
+                        let w: Vec<f64> = v.iter().zip(&diag).map(|(a, d)| a / d).collect();
+                        enorm(&w)
+                    };
+                    let err: Vec<f64> = (0..n).map(|j| last.hs[j] + last.g[j] - g[j]).collect();
+                    let gts_old: f64 = last.g.iter().zip(step).map(|(a, b)| a * b).sum();
+                    let gts_new: f64 = g.iter().zip(step).map(|(a, b)| a * b).sum();
+                    if dinv(&err) <= 0.5 * dinv(&last.g) || gts_new < 0.75 * gts_old {
+                        let ds: Vec<f64> = step.iter().zip(&diag).map(|(a, d)| a * d).collect();
+                        delta = delta.max(2.0 * enorm(&ds));
+                    }
+                }
+                let ysharp: Vec<f64> = g.iter().zip(&last.jtr).map(|(a, b)| a - b).collect();
+                let js = j_mul(&jac, m, step);
+                let jtjs = jt_mul(&jac, m, n, &js);
+                secant_update(&mut smat, n, step, &ysharp, &jtjs);
+            }
             // Active set: a parameter on a bound whose gradient component
             // g = Jᵀr points out of the box is held fixed this iteration.
-            let g: Vec<f64> = (0..n)
-                .map(|j| {
-                    jac[j * m..(j + 1) * m]
-                        .iter()
-                        .zip(&r)
-                        .map(|(a, b)| a * b)
-                        .sum()
-                })
-                .collect();
             let free: Vec<usize> = (0..n).filter(|&j| self.is_free(j, x[j], g[j])).collect();
             if free.is_empty() {
                 break Termination::RelativeFunctionConvergence;
             }
-            let mut model = Model::new(&jac, m, free, &r, &diag);
+            let input = ModelInput {
+                jac: &jac,
+                m,
+                n,
+                r: &r,
+                diag: &diag,
+                grad: &g,
+                smat: &smat,
+            };
+            let mut model = Model::new(&input, free, kind);
 
-            // Convergence tests at the current point (NL2SOL DA7SST).
-            if model.gauss_newton_fraction(fnorm) <= s.convergence_tolerance {
-                break Termination::RelativeFunctionConvergence;
-            }
             // Singular convergence: only meaningful when the Gauss–Newton
             // step is longer than the test radius (λ > 0 for it); otherwise
             // the step of that radius *is* the Gauss–Newton step and the
-            // relative-function test above has already judged it. The radius
-            // is relative to ‖r‖ (scale invariance, see `Settings`).
-            if s.singular_conv_tol > 0.0 {
+            // relative-function test judges it. The radius is relative to
+            // ‖r‖ (scale invariance, see `Settings`). As in NL2SOL, relative
+            // function convergence takes precedence.
+            if s.singular_conv_tol > 0.0
+                && model.gauss_newton_fraction(fnorm) > s.convergence_tolerance
+            {
                 let mut lambda = 0.0;
                 let p = model.step(s.singular_radius * fnorm, &mut lambda);
                 if lambda > 0.0 && model.predicted_fraction(&p, fnorm) <= s.singular_conv_tol {
@@ -410,12 +607,13 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             }
 
             // Trial steps until one is accepted.
+            let mut switched = false;
             loop {
                 // Compute the step; drop from the free set any parameter on
                 // a bound that the step would push outward, and recompute.
                 let (p, par_used) = loop {
                     let mut par_try = par;
-                    let p = model.step(delta, &mut par_try);
+                    let p = model.model_step(delta, &mut par_try);
                     let blocked: Vec<usize> = model
                         .free
                         .iter()
@@ -427,7 +625,9 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                         .map(|(&j, _)| j)
                         .collect();
                     if blocked.is_empty() {
-                        par = par_try;
+                        if model.kind() == ModelKind::GaussNewton {
+                            par = par_try;
+                        }
                         break (p, par_try);
                     }
                     let free: Vec<usize> = model
@@ -439,8 +639,17 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     if free.is_empty() {
                         break 'outer Termination::RelativeFunctionConvergence;
                     }
-                    model = Model::new(&jac, m, free, &r, &diag);
+                    model = Model::new(&input, free, model.kind());
                 };
+                // Relative function convergence (NL2SOL DA7SST): the full
+                // step of the model in use, on the face the step is taken
+                // on, would remove at most `convergence_tolerance` of
+                // ‖r‖². As in NL2SOL it is confirmed by the trial step: an
+                // accepted step the model predicted well ends the run at the
+                // new point, a rejected one at the current point.
+                let rfc = model
+                    .newton_fraction(fnorm)
+                    .is_some_and(|v| v <= s.convergence_tolerance);
                 if p.iter().any(|v| !v.is_finite()) {
                     // Overflow in the step (e.g. Δ underflowed): nothing
                     // sensible can be evaluated.
@@ -459,6 +668,9 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 let ds: Vec<f64> = step.iter().zip(&diag).map(|(a, d)| a * d).collect();
                 let pnorm = enorm(&ds);
                 if !(pnorm > 0.0 && pnorm.is_finite()) {
+                    if rfc {
+                        break 'outer Termination::RelativeFunctionConvergence;
+                    }
                     break 'outer Termination::FalseConvergence;
                 }
                 if first {
@@ -483,29 +695,39 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     }
                 };
                 let fnorm1 = enorm(&r1);
-                let actred = if 0.1 * fnorm1 < fnorm {
-                    1.0 - (fnorm1 / fnorm) * (fnorm1 / fnorm)
-                } else {
-                    -1.0
-                };
-                // Predicted reduction of the step actually taken (projected).
-                let mut js = vec![0.0; m];
-                for (j, &sj) in step.iter().enumerate() {
-                    if sj != 0.0 {
-                        for (v, &a) in js.iter_mut().zip(&jac[j * m..(j + 1) * m]) {
-                            *v += a * sj;
-                        }
-                    }
-                }
+                let actual = 1.0 - (fnorm1 / fnorm) * (fnorm1 / fnorm);
+                let actred = if 0.1 * fnorm1 < fnorm { actual } else { -1.0 };
+                // Predicted reductions of the step actually taken
+                // (projected), as fractions of ‖r‖²: Gauss–Newton
+                // −(2rᵀJs + ‖Js‖²), augmented that minus sᵀSs.
+                let js = j_mul(&jac, m, &step);
                 let f2 = fnorm * fnorm;
-                let prered = -js
+                let pred_gn = -js
                     .iter()
                     .zip(&r)
                     .map(|(&a, &ri)| a * (2.0 * ri + a))
                     .sum::<f64>()
                     / f2;
+                let pred_aug = pred_gn - quad(&smat, n, &step) / f2;
+                let (prered, pred_other) = match model.kind() {
+                    ModelKind::GaussNewton => (pred_gn, pred_aug),
+                    ModelKind::Augmented => (pred_aug, pred_gn),
+                };
                 let dirder = js.iter().zip(&r).map(|(&a, &ri)| a * ri).sum::<f64>() / f2;
                 let ratio = if prered > 0.0 { actred / prered } else { 0.0 };
+                // NL2SOL's model switch: the other model predicted the
+                // actual reduction better.
+                let other_better = actual.is_finite()
+                    && SWITCH_FUZZ * (pred_other - actual).abs() < (prered - actual).abs();
+                if ratio < ACCEPT_RATIO && other_better && !switched && !rfc {
+                    // Rejected, but the other model would have seen it
+                    // coming: retry from the same point and radius with the
+                    // other model (once per iteration, as NL2SOL).
+                    switched = true;
+                    kind = model.kind().other();
+                    model = Model::new(&input, model.free.clone(), kind);
+                    continue;
+                }
 
                 // Trust-region update (MINPACK lmder).
                 if ratio <= 0.25 {
@@ -519,18 +741,36 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     }
                     delta = temp * delta.min(pnorm / 0.1);
                     par /= temp;
-                } else if par == 0.0 || ratio >= 0.75 {
-                    delta = pnorm / 0.5;
+                } else if par_used == 0.0 || ratio >= 0.75 {
+                    delta = delta.max(pnorm / 0.5);
                     par *= 0.5;
                 }
 
                 let rel = reldx(&x, &trial);
                 if ratio >= ACCEPT_RATIO {
+                    let mut hs = jt_mul(&jac, m, n, &js);
+                    if model.kind() == ModelKind::Augmented {
+                        for (h, v) in hs.iter_mut().zip(sym_mul(&smat, n, &step)) {
+                            *h += v;
+                        }
+                    }
+                    pending = Some(LastStep {
+                        jtr: jt_mul(&jac, m, n, &r1),
+                        g: g.clone(),
+                        hs,
+                        gradient_tests: ratio > 0.25 && ratio < 0.75,
+                        step,
+                    });
                     x = trial;
                     r = r1;
                     fnorm = fnorm1;
                     jac_current = false;
                     self.iterations += 1;
+                    kind = if other_better {
+                        model.kind().other()
+                    } else {
+                        model.kind()
+                    };
                     observer.observe(&IterationRecord {
                         iteration: self.iterations,
                         x: &x,
@@ -544,14 +784,22 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     if 0.5 * fnorm * fnorm <= s.absolute_conv_tol {
                         break 'outer Termination::AbsoluteFunctionConvergence;
                     }
-                    // X convergence: a full Gauss–Newton step (λ = 0, not
-                    // clamped) that the model predicted well (NL2SOL skips
-                    // the tests when the decrease exceeds twice the
-                    // prediction).
-                    if par_used == 0.0 && !clamped && rel <= s.x_conv_tol && ratio <= 2.0 {
-                        break 'outer Termination::XConvergence;
+                    // NL2SOL skips the convergence tests when the decrease
+                    // exceeds twice the prediction.
+                    if ratio <= 2.0 {
+                        if rfc {
+                            break 'outer Termination::RelativeFunctionConvergence;
+                        }
+                        // X convergence: a full model step (λ = 0, not
+                        // clamped).
+                        if par_used == 0.0 && !clamped && rel <= s.x_conv_tol {
+                            break 'outer Termination::XConvergence;
+                        }
                     }
                     break;
+                }
+                if rfc {
+                    break 'outer Termination::RelativeFunctionConvergence;
                 }
                 if rel <= s.false_conv_tol
                     || delta <= f64::EPSILON * xnorm

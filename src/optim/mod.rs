@@ -125,6 +125,7 @@ mod lm;
 mod problem;
 mod qr;
 mod report;
+mod secant;
 mod settings;
 mod stats;
 

@@ -855,7 +855,7 @@ fn mgh_deck_settings() {
         compute_statistics: false,
         ..Settings::default()
     };
-    let (s, m, failed) = run_all(&tight, false);
+    let (s, m, failed) = run_all(&tight, std::env::var_os("OPTIM_TABLE").is_some());
     println!("deck settings: solved {s}/35, median evaluations {m}, not solved {failed:?}");
     assert!(s >= 34, "{failed:?}");
 }

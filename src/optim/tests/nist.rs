@@ -387,8 +387,10 @@ fn nist_strd_deck_settings() {
         jacobian: JacobianMethod::CentralDifference,
         ..tight.clone()
     };
-    let (st, mt, ft) = run_all(&tight, false);
-    let (sc, mc, fc) = run_all(&central, false);
+    // OPTIM_TABLE=1 prints one line per case.
+    let table = std::env::var_os("OPTIM_TABLE").is_some();
+    let (st, mt, ft) = run_all(&tight, table);
+    let (sc, mc, fc) = run_all(&central, table);
     println!("tight (forward): solved {st}/54, median evaluations {mt}, failed {ft:?}");
     println!("tight-central: solved {sc}/54, median evaluations {mc}, failed {fc:?}");
     for case in ["Hahn1/1", "Hahn1/2", "MGH09/1", "BoxBOD/1"] {
@@ -396,4 +398,37 @@ fn nist_strd_deck_settings() {
     }
     assert!(st >= 52, "tight: {ft:?}");
     assert!(sc >= 52, "central: {fc:?}");
+}
+
+/// Debugging aid: `OPTIM_CASE=Bennett5/1` runs one case with the tight deck
+/// settings (ignored by default).
+#[test]
+#[ignore]
+fn nist_one_case() {
+    let Ok(case) = std::env::var("OPTIM_CASE") else {
+        return;
+    };
+    let (name, start) = case.split_once('/').unwrap();
+    let name = NAMES.iter().find(|n| **n == name).unwrap();
+    let start: usize = start.parse().unwrap();
+    let p = load(name);
+    let settings = Settings {
+        convergence_tolerance: 1e-10,
+        fd_step: 1e-7,
+        max_iterations: 1000,
+        max_function_evaluations: 5000,
+        ..Settings::default()
+    };
+    let x0: Vec<f64> = p.params.iter().map(|v| v[start - 1]).collect();
+    let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &settings).unwrap();
+    let lres: Vec<f64> = rep
+        .x
+        .iter()
+        .zip(&p.params)
+        .map(|(&x, c)| lre(x, c[2]))
+        .collect();
+    println!(
+        "{case}: {:?} LRE {lres:?} evals {:?} {:?}",
+        rep.x, rep.evaluations, rep.termination
+    );
 }
