@@ -37,11 +37,37 @@
 //! computed from a column-pivoted QR of `J` and Givens rotations (no normal
 //! equations). `D = diag(d_j)` with `d_j` the largest column norm `‖J_j‖` seen
 //! so far (MINPACK mode 1). The step is accepted when
-//! `ρ = (‖r‖² − ‖r(x+s)‖²) / (‖r‖² − ‖r + J s‖²) ≥ 10⁻⁴`; `Δ` shrinks
-//! (factor 0.1–0.5 by quadratic interpolation) for `ρ ≤ ¼` and doubles
-//! (`Δ = 2‖Ds‖`) for `ρ ≥ ¾` or a Gauss–Newton step, as in `lmder`.
-//! `Δ₀ = ‖D x₀‖` (MINPACK's rule with `factor = 1`) unless
+//! `ρ = (‖r‖² − ‖r(x+s)‖²) / predicted ≥ 10⁻⁴`; `Δ` shrinks
+//! (factor 0.1–0.5 by quadratic interpolation) for `ρ ≤ ¼` and grows to
+//! `max(Δ, 2‖Ds‖)` for `ρ ≥ ¾` or a full model step, as in `lmder` (which
+//! sets `2‖Ds‖` and may so shrink `Δ` after a short full step; NL2SOL never
+//! shrinks on a good step). For `¼ < ρ < ¾` MINPACK keeps `Δ`; here NL2SOL's
+//! *gradient tests* (`DG7LIT`, `TUNER4`/`TUNER5`) run at the next point and
+//! double the radius when the model's gradient there was accurate
+//! (`‖D⁻¹(g₀ + H s − g)‖ ≤ ½‖D⁻¹g₀‖`) or `f` still falls steeply along the step
+//! (`gᵀs < ¾ g₀ᵀs`): the step stopped short, as along a curved valley.
+//! `Δ₀ = 0.1‖D x₀‖` (MINPACK's rule with `factor = 0.1`) unless
 //! [`Settings::initial_trust_radius`] is given.
+//!
+//! **Two models, NL2SOL's adaptive switching** (Dennis, Gay & Welsch 1981,
+//! "An adaptive nonlinear least-squares algorithm", ACM TOMS 7). Besides the
+//! Gauss–Newton model `½‖r + J s‖²` the solver keeps the augmented model
+//! `½‖r‖² + gᵀs + ½ sᵀ(JᵀJ + S)s`, where `S ≈ Σ rᵢ∇²rᵢ` is the structured
+//! secant update of NL2SOL (`DS7LUP`, with `DG7LIT`'s sizing factor
+//! `min(1, |sᵀy#|/|sᵀSs|)` and Fletcher & Al-Baali's weighting vector
+//! `JᵀJ s + y#`), so that `S⁺ s = y# = (J⁺ − J)ᵀ r⁺`; `S₀ = 0` and the first
+//! model is Gauss–Newton. The augmented step is the exact trust-region step
+//! (Moré & Sorensen 1983) of the scaled `n × n` model
+//! `D⁻¹(JᵀJ + S)D⁻¹`, solved from its eigendecomposition (`n` is the number
+//! of free parameters, a handful), indefinite and hard cases included; the
+//! Gauss–Newton step stays Moré's QR-based LM step. After every trial step
+//! both models' predicted reductions are compared with the actual one, and
+//! the model whose error is smaller by NL2SOL's `FUZZ` = 1.5 is used next;
+//! a rejected step is retried once from the same point and radius with the
+//! other model when that one would have predicted it. On small-residual
+//! problems `S` stays small and the iteration is Moré's LM; on
+//! large-residual ones (NIST ENSO, MGH Brown–Dennis) the augmented model
+//! restores superlinear convergence where Gauss–Newton converges linearly.
 //!
 //! **Bounds: projection with an active set** (a projected Levenberg–Marquardt
 //! method in the sense of Kanzow, Yamashita & Fukushima 2004, with an
@@ -63,19 +89,24 @@
 //! `dakota.md` §4: forward `x + h` unless that passes the upper bound, then
 //! `x − h`; central falls back to one-sided at a bound).
 //!
-//! **Convergence tests** (NL2SOL `DA7SST`, Dennis, Gay & Welsch 1981), at the
-//! current point with the free-set model:
+//! **Convergence tests** (NL2SOL `DA7SST`, Dennis, Gay & Welsch 1981), on
+//! the free-set model:
 //! * absolute: `½‖r‖² ≤ absolute_conv_tol`;
-//! * relative function: the full Gauss–Newton step would remove at most
-//!   `convergence_tolerance·½‖r‖²` (NL2SOL's `NREDUC ≤ RFCTOL·|F|`);
+//! * relative function: the full step of the model in use would remove at
+//!   most `convergence_tolerance·½‖r‖²` (NL2SOL's `NREDUC ≤ RFCTOL·|F|`; for
+//!   the augmented model only when it is positive definite, as in NL2SOL).
+//!   As in NL2SOL the test is confirmed by the trial step taken from that
+//!   point: accepted with at most twice the predicted decrease, the run
+//!   ends at the new point; rejected, at the current point;
 //! * singular: the Gauss–Newton step is longer than `singular_radius·‖r‖`
 //!   (scaled norm) and the step of that length is predicted to remove at
-//!   most `singular_conv_tol·½‖r‖²`;
-//! * x: an accepted full Gauss–Newton step changed every parameter by at
-//!   most `x_conv_tol` relative to itself (`|Δx_j| ≤ tol·(|x_j| + |x⁺_j|)`;
-//!   NL2SOL's `RELDX` scales by the largest component instead, which let
-//!   small parameters stop in their third digit) and the decrease was at
-//!   most twice the prediction;
+//!   most `singular_conv_tol·½‖r‖²` (not tested when the relative-function
+//!   test holds, which takes precedence as in NL2SOL);
+//! * x: an accepted full model step (`λ = 0`, not clamped) changed every
+//!   parameter by at most `x_conv_tol` relative to itself
+//!   (`|Δx_j| ≤ tol·(|x_j| + |x⁺_j|)`; NL2SOL's `RELDX` scales by the
+//!   largest component instead, which let small parameters stop in their
+//!   third digit) and the decrease was at most twice the prediction;
 //! * false: a rejected step had relative size `≤ false_conv_tol` (same
 //!   measure).
 //!
@@ -103,10 +134,10 @@
 //!
 //! ## Verification (`optim::tests`, `cargo test --release --lib optim:: -- --nocapture`)
 //!
-//! * NIST StRD, 27 problems × 2 starts, LRE ≥ 4 in every parameter: 53/54
-//!   with central differences and `convergence_tolerance` 1e-12 (median 102
-//!   evaluations incl. FD), 52/54 central at 1e-10, 49/54 forward at 1e-10
-//!   (Dakota NL2SOL: 49/54). BoxBOD start 1 is the one failure.
+//! * NIST StRD, 27 problems × 2 starts, LRE ≥ 4 in every parameter: 54/54
+//!   with forward differences (step 1e-7) and `convergence_tolerance` 1e-10
+//!   (median 54 evaluations incl. FD), 54/54 with central differences at
+//!   1e-10 (median 102) and 1e-12 (median 112); Dakota NL2SOL: 49/54.
 //! * Moré–Garbow–Hillstrom, 35 functions: 34/35 reach a minimum listed in
 //!   the paper (central or forward differences); the trigonometric function
 //!   ends in its known local minimum 2.79506e-5.

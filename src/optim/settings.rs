@@ -18,20 +18,30 @@
 //! | `fd_step` | `fd_step_size` | (Dakota FD) | 1e-3 | Dakota `numerical_gradients` default |
 //! | `fd_min_magnitude` | — | — | 0.01 | Dakota's minimum FD interval is `0.01·fd_step_size`; here relative to the start's magnitude (see the field) |
 //! | `jacobian` | `interval_type` | — | forward | Dakota `numerical_gradients` default |
-//! | `initial_trust_radius` | `initial_trust_radius` | `LMAX0` | `None` = `‖D x₀‖` | **not** Dakota's: see below |
+//! | `initial_trust_radius` | `initial_trust_radius` | `LMAX0` | `None` = `0.1‖D x₀‖` | **not** Dakota's: see below |
 //!
 //! Three deliberate departures: `singular_radius` is relative to `‖r‖`
 //! (documented on the field); the finite-difference floor is relative to
 //! each parameter's typical magnitude (documented on `fd_min_magnitude`);
 //! and the initial trust radius. NL2SOL starts with `LMAX0 = 1` in its scaled
 //! norm, which depends on the units of the residuals; this solver uses
-//! MINPACK's rule `factor·‖D x₀‖` with `factor = 1` (MINPACK documents
-//! 0.1–100 and usually takes 100), so the first step can at most double `x`
-//! in the scaled norm. Measured on the NIST StRD decks of `scripts/nist-decks`
-//! (forward differences, step 1e-7, `convergence_tolerance` 1e-10, library
-//! level): factor 1 solves 52/54 with a median of 53 evaluations, factor 100
-//! 51/54 (BoxBOD start 1 lost on its first step) with a median of 51.5. Pass
-//! `Some(r)` to reproduce a deck's `initial_trust_radius r`.
+//! MINPACK's rule `factor·‖D x₀‖` with `factor = 0.1`, the cautious end of
+//! MINPACK's documented range 0.1–100, so the first step can change `x` by
+//! at most a tenth of its size in the scaled norm (the radius then doubles
+//! on every good step). Measured on the NIST StRD decks of
+//! `scripts/nist-decks` (forward differences, step 1e-7,
+//! `convergence_tolerance` 1e-10, library level, with the augmented model):
+//!
+//! | factor | NIST solved (forward / central) | median evals (forward) | MGH solved, median evals |
+//! |---|---|---|---|
+//! | 1 | 52/54 / 52/54 (Bennett5/1, MGH17/1: the first steps overshoot into a curved valley and the iteration crawls along it) | 54 | 34/35, 71 |
+//! | 0.3 | 54/54 / 53/54 | 56 | 33/35, 73 |
+//! | **0.1** | **54/54 / 54/54** | 54 | 34/35, 76–78 |
+//! | 0.01 | 51/54 / 51/54 | 65.5 | 33/35, 100 |
+//!
+//! Before the augmented model, 1 gave 52/54 and MINPACK's usual 100 gave
+//! 51/54 (BoxBOD start 1 lost on its first step). Pass `Some(r)` to
+//! reproduce a deck's `initial_trust_radius r`.
 //!
 //! Sources for the keyword meanings: Dakota reference manual pages
 //! `method-nl2sol`, `method-nl2sol-x_conv_tol`, `-absolute_conv_tol`,
@@ -61,15 +71,18 @@ pub enum JacobianMethod {
 /// Solver controls. See the module docs for the Dakota defaults.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
-    /// Relative function convergence (NL2SOL `RFCTOL`): stop when the
-    /// Gauss–Newton model predicts that at most this fraction of `½‖r‖²` can
-    /// still be removed, i.e. `‖P r‖² ≤ tol·‖r‖²` with `P` the projector onto
-    /// the range of the Jacobian restricted to the free parameters. Range
-    /// `[0, 1)`.
+    /// Relative function convergence (NL2SOL `RFCTOL`): stop when the model
+    /// in use predicts that its full step removes at most this fraction of
+    /// `½‖r‖²` (`gᵀH⁻¹g ≤ tol·‖r‖²` on the free parameters, `H = JᵀJ` for the
+    /// Gauss–Newton model, i.e. `‖P r‖² ≤ tol·‖r‖²`, or `JᵀJ + S` for the
+    /// augmented model when it is positive definite), confirmed as in NL2SOL
+    /// by the trial step: an accepted step with at most twice the predicted
+    /// decrease ends the run at the new point, a rejected one at the current
+    /// point. Range `[0, 1)`.
     pub convergence_tolerance: f64,
-    /// X convergence (NL2SOL `XCTOL`): stop after an accepted full
-    /// Gauss–Newton step whose scaled relative size
-    /// `max_j d_j|Δx_j| / max_j d_j(|x_j|+|x⁺_j|)` is at most this. Range `≥ 0`.
+    /// X convergence (NL2SOL `XCTOL`): stop after an accepted full model
+    /// step (`λ = 0`) whose relative size `max_j |Δx_j| / (|x_j|+|x⁺_j|)` is
+    /// at most this (per parameter; see the module docs). Range `≥ 0`.
     pub x_conv_tol: f64,
     /// Absolute function convergence (NL2SOL `AFCTOL`): stop when
     /// `½‖r‖² ≤ tol`; mainly for zero-residual problems. Range `≥ 0`.
@@ -91,7 +104,8 @@ pub struct Settings {
     /// and its scaled relative size is at most this. Range `≥ 0`.
     pub false_conv_tol: f64,
     /// Initial trust-region radius in the scaled norm `‖D s‖`. `None` uses
-    /// MINPACK's rule `factor·‖D x₀‖` with `factor = 1` (or 1 if that is zero). Dakota's
+    /// MINPACK's rule `factor·‖D x₀‖` with `factor = 0.1` (or 0.1 if that is
+    /// zero). Dakota's
     /// `initial_trust_radius` may be passed here. Range `> 0`.
     pub initial_trust_radius: Option<f64>,
     /// Iteration limit (NL2SOL `MXITER`). An iteration is one Jacobian and

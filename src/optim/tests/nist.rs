@@ -291,19 +291,19 @@ fn certified_parameters_reproduce_certified_rss() {
 /// All 54 cases (27 problems × 2 starts), LRE ≥ 4 in every parameter.
 /// Reference points: Dakota NL2SOL 49/54, scipy `trf` 52/54, MINPACK `lm`
 /// 51/54. Three configurations (table printed for the first; run with
-/// `--nocapture`):
+/// `--nocapture`), other tolerances NL2SOL-internal:
 ///
-/// * A — central differences (step 1e-7), `convergence_tolerance` 1e-12,
-///   other tolerances NL2SOL-internal: **53/54**, median 102 evaluations
-///   (FD included). Only BoxBOD start 1 fails: its first step drives b2 to
-///   ~110 where `exp(−b2·x)` ≤ 1e-47 and the b2 column of J is numerically 0
-///   (the solver stops on that plateau with false convergence).
-/// * B — the brief's setting with central differences
-///   (`convergence_tolerance` 1e-10): 52/54 (also ENSO/1 at LRE 3.96: with
-///   RFCTOL 1e-10 the poorly determined b4…b9 of ENSO stop ~3e-4 short).
-/// * C — the brief's setting with forward differences (step 1e-7): 49/54;
-///   the forward-difference truncation error (~1e-7 relative) is amplified
-///   by Hahn1's conditioning to LRE 3.4, and ENSO as in B.
+/// * A — central differences (step 1e-7), `convergence_tolerance` 1e-12:
+///   **54/54**, median 112 evaluations (FD included);
+/// * B — central differences, `convergence_tolerance` 1e-10: 54/54, median
+///   102;
+/// * C — forward differences (step 1e-7), `convergence_tolerance` 1e-10:
+///   54/54, median 54.
+///
+/// Before the augmented model, A was 53/54 (BoxBOD start 1, lost on its
+/// first step) and C 49/54 (Hahn1 ×2, ENSO ×2, MGH09 start 1): ENSO's
+/// Gauss–Newton iteration converges linearly (ρ ≈ 0.36 on every step) and
+/// the tests stopped it short; the quasi-Newton `S` makes it superlinear.
 #[test]
 fn nist_strd_all_54_cases() {
     let a = Settings {
@@ -322,9 +322,9 @@ fn nist_strd_all_54_cases() {
     println!("A central, rfctol 1e-12: solved {sa}/54, median evaluations {ma}, failed {fa:?}");
     println!("B central, rfctol 1e-10: solved {sb}/54, median evaluations {mb}, failed {fb:?}");
     println!("C forward, rfctol 1e-10: solved {sc}/54, median evaluations {mc}, failed {fc:?}");
-    assert!(sa >= 53, "A: {fa:?}");
-    assert!(sb >= 52, "B: {fb:?}");
-    assert!(sc >= 49, "C: {fc:?}");
+    assert!(sa >= 54, "A: {fa:?}");
+    assert!(sb >= 54, "B: {fb:?}");
+    assert!(sc >= 54, "C: {fc:?}");
 }
 
 /// Standard errors against NIST's certified standard deviations (which are
@@ -369,11 +369,13 @@ fn standard_errors_match_certified_standard_deviations() {
 /// `x_conv_tol` at Dakota's 1e-5 (the table in `docs/nist.md` runs the same
 /// decks through the binary and the real Dakota): `tight` =
 /// `convergence_tolerance 1e-10`, `fd_step_size 1e-7` forward, limits 1000 /
-/// 5000; `central` the same with central differences. Issue 3's targets:
-/// ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks). Regression guards for
-/// the three solver changes measured on this suite: the FD floor relative to
-/// the start (Hahn1 both starts), the component-wise x-convergence test
-/// (MGH09 start 1) and `Δ₀ = ‖D x₀‖` (BoxBOD start 1).
+/// 5000; `central` the same with central differences. Issue 3's target:
+/// ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks); reached: 54/54 both,
+/// median 54 (forward) and 102 (central) evaluations. Regression guards for
+/// the solver changes measured on this suite: the FD floor relative to the
+/// start (Hahn1 both starts), the component-wise x-convergence test (MGH09
+/// start 1), the cautious `Δ₀` (BoxBOD and Bennett5 start 1) and the
+/// augmented model (ENSO both starts, MGH17 start 1).
 #[test]
 fn nist_strd_deck_settings() {
     let tight = Settings {
@@ -393,11 +395,20 @@ fn nist_strd_deck_settings() {
     let (sc, mc, fc) = run_all(&central, table);
     println!("tight (forward): solved {st}/54, median evaluations {mt}, failed {ft:?}");
     println!("tight-central: solved {sc}/54, median evaluations {mc}, failed {fc:?}");
-    for case in ["Hahn1/1", "Hahn1/2", "MGH09/1", "BoxBOD/1"] {
+    for case in [
+        "Hahn1/1",
+        "Hahn1/2",
+        "MGH09/1",
+        "BoxBOD/1",
+        "Bennett5/1",
+        "ENSO/1",
+        "ENSO/2",
+        "MGH17/1",
+    ] {
         assert!(!ft.iter().any(|f| f == case), "tight: {case} failed");
     }
-    assert!(st >= 52, "tight: {ft:?}");
-    assert!(sc >= 52, "central: {fc:?}");
+    assert!(st >= 54, "tight: {ft:?}");
+    assert!(sc >= 54, "central: {fc:?}");
 }
 
 /// Debugging aid: `OPTIM_CASE=Bennett5/1` runs one case with the tight deck
