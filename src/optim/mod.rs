@@ -138,6 +138,9 @@
 //!   with forward differences (step 1e-7) and `convergence_tolerance` 1e-10
 //!   (median 54 evaluations incl. FD), 54/54 with central differences at
 //!   1e-10 (median 102) and 1e-12 (median 112); Dakota NL2SOL: 49/54.
+//!   With the parameters rounded to 16 digits, as the decks' parameters file
+//!   carries them, 53/54 forward and central: MGH17 start 1 is chaotic in
+//!   its first steps and a 1e-16 perturbation changes its end.
 //! * Moré–Garbow–Hillstrom, 35 functions: 34/35 reach a minimum listed in
 //!   the paper (central or forward differences); the trigonometric function
 //!   ends in its known local minimum 2.79506e-5.

@@ -20,6 +20,9 @@ pub struct Nist {
     pub rows: Vec<Vec<f64>>,
     model: fn(&[f64], &[f64]) -> f64,
     log_response: bool,
+    /// Round the parameters to 16 significant digits before evaluating (see
+    /// [`run_all`]).
+    pub round16: bool,
 }
 
 impl Residuals for Nist {
@@ -30,6 +33,16 @@ impl Residuals for Nist {
         self.rows.len()
     }
     fn eval(&self, b: &[f64], out: &mut [f64]) -> Result<(), EvalFailure> {
+        let rounded: Vec<f64>;
+        let b = if self.round16 {
+            rounded = b
+                .iter()
+                .map(|v| format!("{v:.15e}").parse().unwrap())
+                .collect();
+            &rounded[..]
+        } else {
+            b
+        };
         for (o, row) in out.iter_mut().zip(&self.rows) {
             let y = if self.log_response {
                 row[0].ln()
@@ -164,6 +177,7 @@ pub fn load(name: &'static str) -> Nist {
         rows,
         model: model(name),
         log_response: name == "Nelson",
+        round16: false,
     }
 }
 
@@ -186,7 +200,11 @@ pub fn tight() -> Settings {
 
 /// Run all 54 cases; returns (solved, median total evaluations, failures)
 /// and prints one line per case when `table` is set.
-fn run_all(settings: &Settings, table: bool) -> (usize, f64, Vec<String>) {
+///
+/// With `round16` every evaluation sees the parameters rounded to 16
+/// significant digits, as a driver reading Dakota's parameters file written
+/// with `output_precision 16` does (the decks of `scripts/nist-decks`).
+fn run_all(settings: &Settings, table: bool, round16: bool) -> (usize, f64, Vec<String>) {
     let mut solved = 0;
     let mut evals = Vec::new();
     let mut failures = Vec::new();
@@ -197,7 +215,8 @@ fn run_all(settings: &Settings, table: bool) -> (usize, f64, Vec<String>) {
         );
     }
     for name in NAMES {
-        let p = load(name);
+        let mut p = load(name);
+        p.round16 = round16;
         for start in 0..2 {
             let x0: Vec<f64> = p.params.iter().map(|v| v[start]).collect();
             let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), settings).unwrap();
@@ -316,9 +335,9 @@ fn nist_strd_all_54_cases() {
         ..tight()
     };
     let c = tight();
-    let (sa, ma, fa) = run_all(&a, true);
-    let (sb, mb, fb) = run_all(&b, false);
-    let (sc, mc, fc) = run_all(&c, false);
+    let (sa, ma, fa) = run_all(&a, true, false);
+    let (sb, mb, fb) = run_all(&b, false, false);
+    let (sc, mc, fc) = run_all(&c, false, false);
     println!("A central, rfctol 1e-12: solved {sa}/54, median evaluations {ma}, failed {fa:?}");
     println!("B central, rfctol 1e-10: solved {sb}/54, median evaluations {mb}, failed {fb:?}");
     println!("C forward, rfctol 1e-10: solved {sc}/54, median evaluations {mc}, failed {fc:?}");
@@ -369,13 +388,19 @@ fn standard_errors_match_certified_standard_deviations() {
 /// `x_conv_tol` at Dakota's 1e-5 (the table in `docs/nist.md` runs the same
 /// decks through the binary and the real Dakota): `tight` =
 /// `convergence_tolerance 1e-10`, `fd_step_size 1e-7` forward, limits 1000 /
-/// 5000; `central` the same with central differences. Issue 3's target:
-/// ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks); reached: 54/54 both,
-/// median 54 (forward) and 102 (central) evaluations. Regression guards for
-/// the solver changes measured on this suite: the FD floor relative to the
-/// start (Hahn1 both starts), the component-wise x-convergence test (MGH09
-/// start 1), the cautious `Δ₀` (BoxBOD and Bennett5 start 1) and the
-/// augmented model (ENSO both starts, MGH17 start 1).
+/// 5000; `central` the same with central differences; the parameters are
+/// rounded to the 16 digits the decks' parameters file carries. Issue 3's
+/// target: ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks); reached: 53/54
+/// both, median 54 (forward) and 102 (central) evaluations. MGH17 start 1 is
+/// solved with exact parameters (configurations A–C above) but not with the
+/// 16-digit rounding: from (50, 150, −100, 1, 2) the first steps are
+/// chaotic (trial points where `exp(−b₄x)` overflows, then a near-singular
+/// valley), and a 1e-16 perturbation sends the iteration to a
+/// different end; Dakota fails it too (singular convergence). Regression
+/// guards for the solver changes measured on this suite: the FD floor
+/// relative to the start (Hahn1 both starts), the component-wise
+/// x-convergence test (MGH09 start 1), the cautious `Δ₀` (BoxBOD and
+/// Bennett5 start 1) and the augmented model (ENSO both starts).
 #[test]
 fn nist_strd_deck_settings() {
     let tight = Settings {
@@ -391,8 +416,8 @@ fn nist_strd_deck_settings() {
     };
     // OPTIM_TABLE=1 prints one line per case.
     let table = std::env::var_os("OPTIM_TABLE").is_some();
-    let (st, mt, ft) = run_all(&tight, table);
-    let (sc, mc, fc) = run_all(&central, table);
+    let (st, mt, ft) = run_all(&tight, table, true);
+    let (sc, mc, fc) = run_all(&central, table, true);
     println!("tight (forward): solved {st}/54, median evaluations {mt}, failed {ft:?}");
     println!("tight-central: solved {sc}/54, median evaluations {mc}, failed {fc:?}");
     for case in [
@@ -403,16 +428,16 @@ fn nist_strd_deck_settings() {
         "Bennett5/1",
         "ENSO/1",
         "ENSO/2",
-        "MGH17/1",
     ] {
         assert!(!ft.iter().any(|f| f == case), "tight: {case} failed");
     }
-    assert!(st >= 54, "tight: {ft:?}");
-    assert!(sc >= 54, "central: {fc:?}");
+    assert!(st >= 53, "tight: {ft:?}");
+    assert!(sc >= 53, "central: {fc:?}");
 }
 
 /// Debugging aid: `OPTIM_CASE=Bennett5/1` runs one case with the tight deck
-/// settings (ignored by default).
+/// settings (ignored by default); `OPTIM_ROUND16=1` rounds the parameters as
+/// the decks' parameters file does.
 #[test]
 #[ignore]
 fn nist_one_case() {
@@ -430,6 +455,8 @@ fn nist_one_case() {
         max_function_evaluations: 5000,
         ..Settings::default()
     };
+    let mut p = p;
+    p.round16 = std::env::var_os("OPTIM_ROUND16").is_some();
     let x0: Vec<f64> = p.params.iter().map(|v| v[start - 1]).collect();
     let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &settings).unwrap();
     let lres: Vec<f64> = rep
