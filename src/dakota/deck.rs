@@ -58,6 +58,12 @@
 //! calibration data annotated with 1 experiment, tabular file
 //! `dakota_tabular.dat` annotated, NL2SOL convergence tolerance 1e-4,
 //! `max_iterations` 100, `max_function_evaluations` 1000.
+//!
+//! The parsed deck records what Dakota would use. The built-in solver departs
+//! from two of these defaults when the deck leaves the keyword out: it takes
+//! NL2SOL's own relative function tolerance 1e-10 instead of 1e-4 and the FD
+//! step 1e-7 instead of 0.001, and prints a note for each
+//! ([`solver_settings`](crate::calibrate::setup::solver_settings)).
 
 mod build;
 mod data;

@@ -394,7 +394,7 @@ fn standard_errors_match_certified_standard_deviations() {
 /// both, median 54 (forward) and 102 (central) evaluations. MGH17 start 1 is
 /// solved with exact parameters (configurations A–C above) but not with the
 /// 16-digit rounding: from (50, 150, −100, 1, 2) the first steps are
-/// chaotic (trial points where `exp(−b₄x)` overflows, then a near-singular
+/// chaotic (trial points with non-finite residuals, then a near-singular
 /// valley), and a 1e-16 perturbation sends the iteration to a
 /// different end; Dakota fails it too (singular convergence). Regression
 /// guards for the solver changes measured on this suite: the FD floor
