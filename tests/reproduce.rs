@@ -254,23 +254,15 @@ fn quick_run_writes_every_figure_and_the_report() {
 fn quick_numbers_regenerate_with_one_thread() {
     let first = read_table(&quick_run().join("report_table.csv"));
     let dir = std::env::temp_dir().join(format!("mlsm-reproduce-t1-{}", std::process::id()));
-    let out = Command::new(BIN)
-        .args([
-            "reproduce",
+    reproduce_into(
+        &[
             "--quick",
             "--threads",
             "1",
             "--only",
             "fig04_05,fig07,fig10,fig11",
-            "--out",
-        ])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        ],
+        &dir,
     );
     let second = read_table(&dir.join("report_table.csv"));
     assert!(second.len() >= 15, "too few rows: {}", second.len());
@@ -291,16 +283,7 @@ fn committed_full_results_regenerate_within_tolerance() {
     assert_md_matches_csv(&committed);
     let table = read_table(&committed.join("report_table.csv"));
     let dir = std::env::temp_dir().join(format!("mlsm-reproduce-full-{}", std::process::id()));
-    let out = Command::new(BIN)
-        .args(["reproduce", "--only", "table2,fig01,fig06,fig10", "--out"])
-        .arg(&dir)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    reproduce_into(&["--only", "table2,fig01,fig06,fig10"], &dir);
     let fresh = read_table(&dir.join("report_table.csv"));
     assert!(fresh.len() >= 15);
     for (id, row) in &fresh {
@@ -315,6 +298,22 @@ fn committed_full_results_regenerate_within_tolerance() {
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `mlsm reproduce ARGS --out DIR`, which must succeed.
+fn reproduce_into(args: &[&str], dir: &Path) {
+    let out = Command::new(BIN)
+        .arg("reproduce")
+        .args(args)
+        .arg("--out")
+        .arg(dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
 }
 
 fn run_fail(args: &[&str]) -> (i32, String) {

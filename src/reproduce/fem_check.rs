@@ -44,7 +44,7 @@ use crate::analysis::dispersion::{Branches, Wave};
 use crate::bloch::LatticeParams;
 use crate::config::{self, Setup};
 use crate::fem::{
-    execute_fem, standing_wave_convergence, Continuum, ConvergenceRow, FemModel, WaveMode,
+    execute_fem, standing_wave_convergence, Continuum, ConvergenceRow, FemModel, Material, WaveMode,
 };
 use crate::plot::{
     Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker, RefLine, Series,
@@ -661,8 +661,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     let omega = 2.0 * std::f64::consts::PI * freq;
     let fem_model =
         FemModel::new(classical.lattice.clone(), &p, Continuum::Relaxed).map_err(|e| err(st, e))?;
-    let fem_model_frozen = FemModel::new(classical.lattice.clone(), &p, Continuum::FrozenRotation)
-        .map_err(|e| err(st, e))?;
+    let frozen_material = Material::of_lattice(p.kn, p.ks, Continuum::FrozenRotation);
     let (cp_lsm_f, cp_fem_f) = p_speeds_at(&p, &fem_model, omega);
     let kd_p = omega / cp * p.d;
     // Tolerance on the P window: the phase mismatch k r |Δc/c| accumulated by the two
@@ -1024,9 +1023,9 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         f(csr, 3),
         f(csf, 3),
         f(csf / csr, 3),
-        f(fem_model_frozen.material().eta, 1),
-        f(fem_model.material().lambda, 1),
-        f(fem_model.material().mu, 1),
+        f(frozen_material.eta, 1),
+        f(frozen_material.lambda, 1),
+        f(frozen_material.mu, 1),
         f(cr_relaxed, 3),
         f(cr_frozen, 3),
         f(cr_frozen / csf, 3),

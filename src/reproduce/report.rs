@@ -117,6 +117,15 @@ fn cell(s: &str) -> String {
     s.replace('|', "/").replace('\n', " ")
 }
 
+/// " unit" after a value in prose, or nothing for a dimensionless row.
+fn unit_suffix(r: &ReportRow) -> String {
+    if r.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", r.unit)
+    }
+}
+
 /// The Markdown cells of a row, in [`CSV_HEADER`] order minus the quantity's position kept:
 /// id, quantity, paper, ours, unit, rel. diff, tolerance.
 pub fn md_cells(r: &ReportRow) -> [String; 7] {
@@ -196,11 +205,7 @@ pub fn report_markdown(results: &[StudyResult], meta: &ReportMeta) -> String {
                 r.quantity,
                 r.paper,
                 fmt_sig(r.ours, MD_DIGITS),
-                if r.unit.is_empty() {
-                    String::new()
-                } else {
-                    format!(" {}", r.unit)
-                }
+                unit_suffix(r)
             );
         }
         s.push('\n');
@@ -233,11 +238,7 @@ pub fn report_markdown(results: &[StudyResult], meta: &ReportMeta) -> String {
             r.quantity,
             r.paper,
             fmt_sig(r.ours, MD_DIGITS),
-            if r.unit.is_empty() {
-                String::new()
-            } else {
-                format!(" {}", r.unit)
-            },
+            unit_suffix(r),
             r.cause
         );
     }

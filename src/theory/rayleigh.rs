@@ -27,20 +27,24 @@ pub fn rayleigh_speed_ratio(cp: f64, cs: f64) -> Result<f64, TheoryError> {
     }
     let s = (cs / cp).powi(2);
     let cubic = |x: f64| ((x - 8.0) * x + (24.0 - 16.0 * s)) * x - 16.0 * (1.0 - s);
-    let (mut lo, mut hi) = (0.0f64, 1.0f64);
-    // Each halving gains one bit; stop when the bracket cannot shrink further.
+    Ok(bisect(0.0, 1.0, cubic).sqrt())
+}
+
+/// The root of `g` in [lo, hi] where `g < 0` below it and `≥ 0` above, by bisection to
+/// machine precision (each halving gains one bit; stop when the bracket cannot shrink).
+fn bisect(mut lo: f64, mut hi: f64, g: impl Fn(f64) -> f64) -> f64 {
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
         if mid <= lo || mid >= hi {
             break;
         }
-        if cubic(mid) < 0.0 {
+        if g(mid) < 0.0 {
             lo = mid;
         } else {
             hi = mid;
         }
     }
-    Ok((0.5 * (lo + hi)).sqrt())
+    0.5 * (lo + hi)
 }
 
 /// Rayleigh-wave speed c_R (km/s) of the half-plane with `cp`, `cs` (km/s).
@@ -84,19 +88,7 @@ pub fn rayleigh_speed_frozen_rotation(
             allowed: "small enough beside c_S relaxed for a surface wave to exist ((2 − c_Sf²/c_Sr²)² > 0)",
         });
     }
-    let (mut lo, mut hi) = (0.0f64, f);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if mid <= lo || mid >= hi {
-            break;
-        }
-        if g(mid) < 0.0 {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    Ok((0.5 * (lo + hi)).sqrt())
+    Ok(bisect(0.0, f, g).sqrt())
 }
 
 #[cfg(test)]
