@@ -17,6 +17,9 @@ const NL2SOL_SCTOL: f64 = 1e-10;
 /// The built-in solver's relative finite-difference step when the deck sets no
 /// `fd_step_size` (see [`solver_settings`]).
 pub const BUILTIN_FD_STEP: f64 = 1e-7;
+/// The built-in solver's iteration limit when the deck sets no
+/// `max_iterations` (Dakota's default is 100; see [`solver_settings`]).
+pub const BUILTIN_MAX_ITERATIONS: usize = 1000;
 /// NL2SOL's `LMAXS` default.
 const NL2SOL_LMAXS: f64 = 1.0;
 
@@ -294,12 +297,13 @@ fn expand(v: &[f64], n: usize) -> Vec<f64> {
 /// | `absolute_conv_tol` | `absolute_conv_tol` | 1e-20 |
 /// | `singular_conv_tol` | `singular_conv_tol` | 1e-10 |
 /// | `singular_radius` | `singular_radius` | 1 |
-/// | `initial_trust_radius` | `initial_trust_radius` | MINPACK's `factor·‖D x₀‖`, factor 1 (see [`Settings`]) |
-/// | `max_iterations` / `max_function_evaluations` | same | 100 / 1000 |
+/// | `initial_trust_radius` | `initial_trust_radius` | MINPACK's `factor·‖D x₀‖`, factor 0.1 (see [`Settings`]) |
+/// | `max_iterations` | same | 1000 ([`BUILTIN_MAX_ITERATIONS`]); **Dakota uses 100** |
+/// | `max_function_evaluations` | same | 1000 (trial points; finite differences not counted, as in Dakota) |
 /// | `jacobian` | `interval_type` | forward |
 /// | `fd_step` | `fd_step_size` (relative) | 1e-7 ([`BUILTIN_FD_STEP`]); **Dakota uses 1e-3** |
 ///
-/// Two deliberate departures from Dakota, for decks that leave the keyword out (each reported
+/// Three deliberate departures from Dakota, for decks that leave the keyword out (each reported
 /// as a note naming the keyword): Dakota hands NL2SOL its generic Minimizer default
 /// `convergence_tolerance` 1e-4 and differences with its generic `fd_step_size` 1e-3. With those,
 /// both solvers stop with about three correct digits on most NIST StRD problems (Dakota 24/54
@@ -307,8 +311,13 @@ fn expand(v: &[f64], n: usize) -> Vec<f64> {
 /// difference alone moves the stationary point of a problem with non-zero residuals by
 /// O(1e-3) relative. The built-in solver instead uses NL2SOL's own default RFCTOL (`DV7DFL`, what
 /// NL2SOL itself takes when its caller sets none) and the step `√η` of Dennis & Schnabel (1983,
-/// §5.4) for residuals accurate to about a hundred ulps (η ≈ 1e-14). A deck that sets either
-/// keyword gets exactly that value.
+/// §5.4) for residuals accurate to about a hundred ulps (η ≈ 1e-14). Iterating to that
+/// tolerance takes more iterations than stopping at 1e-4: with Dakota's limit of 100, 8 of the
+/// 89 `defaults` decks stopped while still descending a curved valley (Lanczos1–3 start 1,
+/// Bennett5, MGH09 start 1, Nelson start 1, Penalty II) and ended worse than Dakota; with 1000
+/// none did (`src/optim/tests/survey.rs`). The limit is a guard against runaway runs, and the
+/// function-evaluation limit 1000 still applies. A deck that sets any of these keywords gets
+/// exactly that value.
 ///
 /// When fp is outside (ε, 1) NL2SOL keeps its own defaults: √ε, 100ε and 1e-10.
 pub fn solver_settings(
@@ -481,6 +490,20 @@ pub fn solver_settings(
             "ignored: the covariance and 95% confidence intervals are always reported",
         );
     }
+    let max_iterations = match m.max_iterations {
+        Some(v) => v,
+        None => {
+            note_at(
+                "nl2sol",
+                "max_iterations",
+                &format!(
+                    "unset: the built-in solver allows {BUILTIN_MAX_ITERATIONS} iterations \
+                     (Dakota's default is 100)"
+                ),
+            );
+            BUILTIN_MAX_ITERATIONS
+        }
+    };
     Ok(Settings {
         convergence_tolerance: rfctol,
         x_conv_tol: xctol,
@@ -489,7 +512,7 @@ pub fn solver_settings(
         singular_radius: m.effective_singular_radius().unwrap_or(NL2SOL_LMAXS),
         false_conv_tol: xftol,
         initial_trust_radius: m.effective_initial_trust_radius(),
-        max_iterations: m.effective_max_iterations(),
+        max_iterations,
         max_function_evaluations: m.effective_max_function_evaluations().max(1),
         jacobian,
         fd_step,
@@ -530,15 +553,19 @@ responses
         let s = &c.settings;
         assert_eq!(s.convergence_tolerance, 1e-10);
         let noted: Vec<&str> = c.notes.iter().map(|n| n.keyword.as_str()).collect();
-        assert_eq!(noted, ["convergence_tolerance", "fd_step_size"]);
+        assert_eq!(
+            noted,
+            ["convergence_tolerance", "fd_step_size", "max_iterations"]
+        );
         assert_eq!(c.notes[0].line, 2, "{}", c.notes[0]);
         assert_eq!(c.notes[1].line, 13, "{}", c.notes[1]);
+        assert_eq!(c.notes[2].line, 2, "{}", c.notes[2]);
         assert!((s.x_conv_tol - 1e-5).abs() < 1e-20);
         assert!((s.false_conv_tol - 1e-8).abs() < 1e-22);
         assert_eq!(s.absolute_conv_tol, 1e-20);
         assert_eq!(s.fd_step, 1e-7);
         assert_eq!(s.jacobian, JacobianMethod::ForwardDifference);
-        assert_eq!((s.max_iterations, s.max_function_evaluations), (100, 1000));
+        assert_eq!((s.max_iterations, s.max_function_evaluations), (1000, 1000));
         assert_eq!(c.bounds.upper(), &[10.0, 1.5]);
         assert_eq!(c.function_labels[3], "least_sq_term_4");
     }

@@ -18,15 +18,24 @@ const ACCEPT_RATIO: f64 = 1e-4;
 /// NL2SOL's `FUZZ` (`DV7DFL`): switch models when the other model's error
 /// in the predicted reduction, times this, is below the current model's.
 const SWITCH_FUZZ: f64 = 1.5;
+/// At most this many radius increases within one iteration (NL2SOL's
+/// "recompute the step with a larger radius", `IRC = 5`, has no limit).
+/// Unlimited, BoxBOD start 1 enlarged its first step six times (×4 each) and
+/// threw `b₂` to ~110, where the column of `J` for `b₂` vanishes and the
+/// run ends in false convergence; with 2 it is solved. Measured on the
+/// survey of `src/optim/tests/survey.rs` (NIST solved, tight / central):
+/// 0 → 53 / 53 (NIST median 63 evaluations, above Dakota's 55.5), 1 → 53 /
+/// 53, **2 → 54 / 54**, 3 → 53 / 53, unlimited → 52 / 52; the MGH median is
+/// 66 for all of them.
+const MAX_RADIUS_INCREASES: i32 = 2;
 /// Trust-region shrink factor after a failed trial evaluation.
 const FAILURE_SHRINK: f64 = 0.25;
 /// `Δ₀ = factor·‖D x₀‖` (MINPACK's `factor`, documented range 0.1–100).
 /// 0.1, the cautious end of MINPACK's range, lets the first step change `x`
 /// by at most a tenth of its size in the scaled norm; NL2SOL starts small
-/// too (`LMAX0 = 1`) and lets the radius grow by doubling. MINPACK's usual
-/// 100 let BoxBOD's first step throw `b₂` to ~110, where `exp(−b₂x)`
-/// underflows; with 1, Bennett5 start 1 overshot into a curved valley far
-/// from the solution and crawled along it for 1000 iterations (see
+/// too (`LMAX0 = 1`) and lets the radius grow up to fourfold per step.
+/// MINPACK's usual 100 let BoxBOD's first step throw `b₂` to ~110, where
+/// `exp(−b₂x)` vanishes; with 1, BoxBOD and Bennett5 start 1 are lost (see
 /// [`Settings::initial_trust_radius`] for the measurements).
 const INITIAL_RADIUS_FACTOR: f64 = 0.1;
 
@@ -262,6 +271,20 @@ impl Model {
         }
     }
 
+    /// `‖D s_N‖` of this model's Newton step (the Gauss–Newton step, or
+    /// the augmented model's when it is positive definite; NL2SOL's DST0).
+    fn newton_norm(&self) -> Option<f64> {
+        match &self.aug {
+            None => {
+                let mut par = 0.0;
+                let p = self.step(f64::INFINITY, &mut par);
+                let dp: Vec<f64> = p.iter().zip(&self.diag).map(|(a, d)| a * d).collect();
+                Some(enorm(&dp))
+            }
+            Some(a) => a.eigen.newton_norm(&a.grad),
+        }
+    }
+
     /// Fraction of `‖r‖²` the full Gauss–Newton step would remove:
     /// `‖Q₁ᵀ r‖² / ‖r‖²` (NL2SOL's `NREDUC / F`).
     fn gauss_newton_fraction(&self, fnorm: f64) -> f64 {
@@ -370,6 +393,32 @@ struct LastStep {
     hs: Vec<f64>,
     /// Whether the ratio left MINPACK's radius unchanged (¼ < ρ < ¾).
     gradient_tests: bool,
+}
+
+/// A trial step that was evaluated and may be accepted: the point and its
+/// residuals, the step and `J s`, and what the acceptance needs.
+struct Trial {
+    x: Vec<f64>,
+    r: Vec<f64>,
+    fnorm: f64,
+    step: Vec<f64>,
+    js: Vec<f64>,
+    /// The model the step came from, and the one for the next iteration.
+    kind: ModelKind,
+    next_kind: ModelKind,
+    /// Actual reduction as a fraction of `‖r‖²`, and actual / predicted.
+    actual: f64,
+    ratio: f64,
+    par_used: f64,
+    clamped: bool,
+    /// Whether the relative-function test held for the model of the step.
+    rfc: bool,
+    /// The trust radius if this step is accepted.
+    next_delta: f64,
+    /// Whether NL2SOL's gradient tests may double the radius afterwards.
+    gradient_tests: bool,
+    /// Kept while a step with a larger radius is tried.
+    enlarged: bool,
 }
 
 /// `S v` (`S` row-major `n × n`).
@@ -606,9 +655,21 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 break Termination::MaxIterations;
             }
 
-            // Trial steps until one is accepted.
+            // Trial steps until one is accepted, assessed as NL2SOL's
+            // DA7SST does (Dennis, Gay & Welsch 1981): a trivial decrease
+            // shrinks the radius (or first retries with the other model); a
+            // poor one is accepted with a smaller radius (or first retried
+            // with the other model, keeping it as the fallback); a very good
+            // step that is not the model's Newton step is kept and the step
+            // recomputed with up to 4× the radius on the same Jacobian, which
+            // costs one evaluation where growing the radius by iterations
+            // costs a Jacobian each. Fractions are of ‖r‖², so
+            // `actual / prered` is NL2SOL's FDIF / PREDUC and `2·dirder` its
+            // GTSTEP / F.
             let mut switched = false;
-            loop {
+            let mut radinc: i32 = 0;
+            let mut saved: Option<Trial> = None;
+            let accepted: Trial = 'trial: loop {
                 // Compute the step; drop from the free set any parameter on
                 // a bound that the step would push outward, and recompute.
                 let (p, par_used) = loop {
@@ -637,6 +698,9 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                         .filter(|j| !blocked.contains(j))
                         .collect();
                     if free.is_empty() {
+                        if let Some(t) = saved.take() {
+                            break 'trial t;
+                        }
                         break 'outer Termination::RelativeFunctionConvergence;
                     }
                     model = Model::new(&input, free, model.kind());
@@ -647,12 +711,14 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 // ‖r‖². As in NL2SOL it is confirmed by the trial step: an
                 // accepted step the model predicted well ends the run at the
                 // new point, a rejected one at the current point.
-                let rfc = model
-                    .newton_fraction(fnorm)
-                    .is_some_and(|v| v <= s.convergence_tolerance);
+                let newton_fraction = model.newton_fraction(fnorm);
+                let rfc = newton_fraction.is_some_and(|v| v <= s.convergence_tolerance);
                 if p.iter().any(|v| !v.is_finite()) {
                     // Overflow in the step (e.g. Δ underflowed): nothing
                     // sensible can be evaluated.
+                    if let Some(t) = saved.take() {
+                        break 'trial t;
+                    }
                     break 'outer Termination::FalseConvergence;
                 }
                 // Project the trial point onto the box.
@@ -668,35 +734,17 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 let ds: Vec<f64> = step.iter().zip(&diag).map(|(a, d)| a * d).collect();
                 let pnorm = enorm(&ds);
                 if !(pnorm > 0.0 && pnorm.is_finite()) {
+                    if let Some(t) = saved.take() {
+                        break 'trial t;
+                    }
                     if rfc {
                         break 'outer Termination::RelativeFunctionConvergence;
                     }
                     break 'outer Termination::FalseConvergence;
                 }
-                if first {
+                if first && radinc == 0 && !switched {
                     delta = delta.min(pnorm);
                 }
-                if self.counts.function >= s.max_function_evaluations {
-                    break 'outer Termination::MaxFunctionEvaluations;
-                }
-                let r1 = match self.eval(&trial) {
-                    Ok(r1) => r1,
-                    Err(message) => {
-                        // Failed trial: shrink the trust region and retry.
-                        delta = FAILURE_SHRINK * delta.min(pnorm);
-                        par /= FAILURE_SHRINK;
-                        if reldx(&x, &trial) <= s.false_conv_tol
-                            || delta <= f64::EPSILON * xnorm
-                            || delta < f64::MIN_POSITIVE
-                        {
-                            break 'outer Termination::TrialEvaluationsFailed { message };
-                        }
-                        continue;
-                    }
-                };
-                let fnorm1 = enorm(&r1);
-                let actual = 1.0 - (fnorm1 / fnorm) * (fnorm1 / fnorm);
-                let actred = if 0.1 * fnorm1 < fnorm { actual } else { -1.0 };
                 // Predicted reductions of the step actually taken
                 // (projected), as fractions of ‖r‖²: Gauss–Newton
                 // −(2rᵀJs + ‖Js‖²), augmented that minus sᵀSs.
@@ -713,99 +761,210 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     ModelKind::GaussNewton => (pred_gn, pred_aug),
                     ModelKind::Augmented => (pred_aug, pred_gn),
                 };
+                // A longer step that the model says gains little over the
+                // kept one is not worth an evaluation (NL2SOL DG7LIT).
+                if let Some(t) = &saved {
+                    if t.enlarged && prered <= 1.2 * t.actual {
+                        break 'trial saved.take().expect("checked");
+                    }
+                }
+                if self.counts.function >= s.max_function_evaluations {
+                    if let Some(t) = saved.take() {
+                        break 'trial t;
+                    }
+                    break 'outer Termination::MaxFunctionEvaluations;
+                }
+                let r1 = match self.eval(&trial) {
+                    Ok(r1) => r1,
+                    Err(message) => {
+                        if let Some(t) = saved.take() {
+                            break 'trial t;
+                        }
+                        // Failed trial: shrink the trust region and retry.
+                        delta = FAILURE_SHRINK * delta.min(pnorm);
+                        par /= FAILURE_SHRINK;
+                        radinc -= 1;
+                        if reldx(&x, &trial) <= s.false_conv_tol
+                            || delta <= f64::EPSILON * xnorm
+                            || delta < f64::MIN_POSITIVE
+                        {
+                            break 'outer Termination::TrialEvaluationsFailed { message };
+                        }
+                        continue;
+                    }
+                };
+                let fnorm1 = enorm(&r1);
+                let actual = 1.0 - (fnorm1 / fnorm) * (fnorm1 / fnorm);
+                let actred = if 0.1 * fnorm1 < fnorm { actual } else { -1.0 };
                 let dirder = js.iter().zip(&r).map(|(&a, &ri)| a * ri).sum::<f64>() / f2;
                 let ratio = if prered > 0.0 { actred / prered } else { 0.0 };
                 // NL2SOL's model switch: the other model predicted the
                 // actual reduction better.
                 let other_better = actual.is_finite()
                     && SWITCH_FUZZ * (pred_other - actual).abs() < (prered - actual).abs();
-                if ratio < ACCEPT_RATIO && other_better && !switched && !rfc {
-                    // Rejected, but the other model would have seen it
-                    // coming: retry from the same point and radius with the
-                    // other model (once per iteration, as NL2SOL).
-                    switched = true;
-                    kind = model.kind().other();
-                    model = Model::new(&input, model.free.clone(), kind);
-                    continue;
+                // A step kept earlier in this iteration wins unless this one
+                // is better still.
+                if let Some(t) = saved.take() {
+                    if fnorm1 >= t.fnorm {
+                        break 'trial t;
+                    }
                 }
-
-                // Trust-region update (MINPACK lmder).
-                if ratio <= 0.25 {
-                    let mut temp = if actred >= 0.0 {
+                // Fletcher's decrease factor from the quadratic through f,
+                // its slope along the step and f(x + s) (NL2SOL's RADFAC
+                // with RDFCMN = 0.1; MINPACK's `temp`).
+                let shrink = {
+                    let mut t = if actred >= 0.0 {
                         0.5
                     } else {
                         0.5 * dirder / (dirder + 0.5 * actred)
                     };
-                    if 0.1 * fnorm1 >= fnorm || temp.is_nan() || temp < 0.1 {
-                        temp = 0.1;
+                    if 0.1 * fnorm1 >= fnorm || t.is_nan() || t < 0.1 {
+                        t = 0.1;
                     }
-                    delta = temp * delta.min(pnorm / 0.1);
-                    par /= temp;
-                } else if par_used == 0.0 || ratio >= 0.75 {
-                    delta = delta.max(pnorm / 0.5);
-                    par *= 0.5;
-                }
-
-                let rel = reldx(&x, &trial);
-                if ratio >= ACCEPT_RATIO {
-                    let mut hs = jt_mul(&jac, m, n, &js);
-                    if model.kind() == ModelKind::Augmented {
-                        for (h, v) in hs.iter_mut().zip(sym_mul(&smat, n, &step)) {
-                            *h += v;
-                        }
-                    }
-                    pending = Some(LastStep {
-                        jtr: jt_mul(&jac, m, n, &r1),
-                        g: g.clone(),
-                        hs,
-                        gradient_tests: ratio > 0.25 && ratio < 0.75,
-                        step,
-                    });
-                    x = trial;
-                    r = r1;
-                    fnorm = fnorm1;
-                    jac_current = false;
-                    self.iterations += 1;
-                    kind = if other_better {
+                    t.min(0.5)
+                };
+                let kept = |next_delta: f64, gradient_tests: bool, enlarged: bool| Trial {
+                    x: trial.clone(),
+                    r: r1.clone(),
+                    fnorm: fnorm1,
+                    step: step.clone(),
+                    js: js.clone(),
+                    kind: model.kind(),
+                    next_kind: if other_better {
                         model.kind().other()
                     } else {
                         model.kind()
-                    };
-                    observer.observe(&IterationRecord {
-                        iteration: self.iterations,
-                        x: &x,
-                        cost: 0.5 * fnorm * fnorm,
-                        residual_norm: fnorm,
-                        lm_parameter: par_used,
-                        trust_radius: delta,
-                        ratio,
-                        evaluations: self.counts,
-                    });
-                    if 0.5 * fnorm * fnorm <= s.absolute_conv_tol {
-                        break 'outer Termination::AbsoluteFunctionConvergence;
+                    },
+                    actual,
+                    ratio,
+                    par_used,
+                    clamped,
+                    rfc,
+                    next_delta,
+                    gradient_tests,
+                    enlarged,
+                };
+                if ratio < ACCEPT_RATIO && radinc <= 0 {
+                    // No useful decrease: the other model once, else a
+                    // smaller radius.
+                    if other_better && !switched && !rfc {
+                        switched = true;
+                        kind = model.kind().other();
+                        model = Model::new(&input, model.free.clone(), kind);
+                        continue;
                     }
-                    // NL2SOL skips the convergence tests when the decrease
-                    // exceeds twice the prediction.
-                    if ratio <= 2.0 {
-                        if rfc {
-                            break 'outer Termination::RelativeFunctionConvergence;
-                        }
-                        // X convergence: a full model step (λ = 0, not
-                        // clamped).
-                        if par_used == 0.0 && !clamped && rel <= s.x_conv_tol {
-                            break 'outer Termination::XConvergence;
-                        }
+                    if rfc {
+                        break 'outer Termination::RelativeFunctionConvergence;
                     }
-                    break;
+                    delta = shrink * pnorm;
+                    par /= shrink;
+                    radinc -= 1;
+                    if reldx(&x, &trial) <= s.false_conv_tol
+                        || delta <= f64::EPSILON * xnorm
+                        || delta < f64::MIN_POSITIVE
+                    {
+                        break 'outer Termination::FalseConvergence;
+                    }
+                    continue;
                 }
-                if rfc {
+                if ratio <= 0.1 {
+                    // A poor decrease: accept it with a smaller radius,
+                    // unless the other model would have done better.
+                    if other_better && !switched && !rfc {
+                        saved = Some(kept(shrink * pnorm, false, false));
+                        switched = true;
+                        kind = model.kind().other();
+                        model = Model::new(&input, model.free.clone(), kind);
+                        continue;
+                    }
+                    par /= shrink;
+                    break 'trial kept(shrink * pnorm, false, false);
+                }
+                // A good decrease. "Very good" is NL2SOL's
+                // FDIF ≥ −TUNER3·GTSTEP (TUNER3 = 0.75): the decrease is
+                // three quarters of the first-order prediction.
+                if actual < -1.5 * dirder || radinc < 0 {
+                    break 'trial kept(delta.max(pnorm), true, false);
+                }
+                // RADFAC = RDFCMX = 4, or at least INCFAC = 2 from the
+                // quadratic when the decrease is below 7/8 of first order.
+                let radfac = if actual < -1.75 * dirder {
+                    (dirder / (2.0 * dirder + actual)).max(2.0)
+                } else {
+                    4.0
+                };
+                par *= 0.5;
+                let grown = delta.max(radfac * pnorm);
+                // Recompute only when the step was shortened by the radius
+                // and the Newton step is much longer and promises more.
+                let newton_far = match model.newton_norm() {
+                    Some(dst0) => {
+                        dst0 >= 2.0 * pnorm
+                            && newton_fraction.is_some_and(|nred| nred >= 1.2 * actual)
+                    }
+                    None => true,
+                };
+                if par_used == 0.0
+                    || rfc
+                    || clamped
+                    || !newton_far
+                    || radinc >= MAX_RADIUS_INCREASES
+                {
+                    break 'trial kept(grown, false, false);
+                }
+                // If the longer step does no better, this one is accepted
+                // with the radius it was taken with (NL2SOL would keep the
+                // larger radius that just failed to improve on it).
+                saved = Some(kept(delta.max(pnorm), false, true));
+                delta = radfac * pnorm;
+                radinc += 1;
+            };
+
+            // Accept the step.
+            delta = accepted.next_delta;
+            let step = accepted.step;
+            let mut hs = jt_mul(&jac, m, n, &accepted.js);
+            if accepted.kind == ModelKind::Augmented {
+                for (h, v) in hs.iter_mut().zip(sym_mul(&smat, n, &step)) {
+                    *h += v;
+                }
+            }
+            let rel = reldx(&x, &accepted.x);
+            pending = Some(LastStep {
+                jtr: jt_mul(&jac, m, n, &accepted.r),
+                g: g.clone(),
+                hs,
+                gradient_tests: accepted.gradient_tests,
+                step,
+            });
+            x = accepted.x;
+            r = accepted.r;
+            fnorm = accepted.fnorm;
+            jac_current = false;
+            self.iterations += 1;
+            kind = accepted.next_kind;
+            observer.observe(&IterationRecord {
+                iteration: self.iterations,
+                x: &x,
+                cost: 0.5 * fnorm * fnorm,
+                residual_norm: fnorm,
+                lm_parameter: accepted.par_used,
+                trust_radius: delta,
+                ratio: accepted.ratio,
+                evaluations: self.counts,
+            });
+            if 0.5 * fnorm * fnorm <= s.absolute_conv_tol {
+                break 'outer Termination::AbsoluteFunctionConvergence;
+            }
+            // NL2SOL skips the convergence tests when the decrease
+            // exceeds twice the prediction.
+            if accepted.ratio <= 2.0 {
+                if accepted.rfc {
                     break 'outer Termination::RelativeFunctionConvergence;
                 }
-                if rel <= s.false_conv_tol
-                    || delta <= f64::EPSILON * xnorm
-                    || delta < f64::MIN_POSITIVE
-                {
-                    break 'outer Termination::FalseConvergence;
+                // X convergence: a full model step (λ = 0, not clamped).
+                if accepted.par_used == 0.0 && !accepted.clamped && rel <= s.x_conv_tol {
+                    break 'outer Termination::XConvergence;
                 }
             }
             first = false;

@@ -36,18 +36,32 @@
 //! iteration so that `‖D p‖ ≈ Δ` (or `λ = 0` when the Gauss–Newton step fits),
 //! computed from a column-pivoted QR of `J` and Givens rotations (no normal
 //! equations). `D = diag(d_j)` with `d_j` the largest column norm `‖J_j‖` seen
-//! so far (MINPACK mode 1). The step is accepted when
-//! `ρ = (‖r‖² − ‖r(x+s)‖²) / predicted ≥ 10⁻⁴`; `Δ` shrinks
-//! (factor 0.1–0.5 by quadratic interpolation) for `ρ ≤ ¼` and grows to
-//! `max(Δ, 2‖Ds‖)` for `ρ ≥ ¾` or a full model step, as in `lmder` (which
-//! sets `2‖Ds‖` and may so shrink `Δ` after a short full step; NL2SOL never
-//! shrinks on a good step). For `¼ < ρ < ¾` MINPACK keeps `Δ`; here NL2SOL's
-//! *gradient tests* (`DG7LIT`, `TUNER4`/`TUNER5`) run at the next point and
-//! double the radius when the model's gradient there was accurate
-//! (`‖D⁻¹(g₀ + H s − g)‖ ≤ ½‖D⁻¹g₀‖`) or `f` still falls steeply along the step
-//! (`gᵀs < ¾ g₀ᵀs`): the step stopped short, as along a curved valley.
-//! `Δ₀ = 0.1‖D x₀‖` (MINPACK's rule with `factor = 0.1`) unless
-//! [`Settings::initial_trust_radius`] is given.
+//! so far (MINPACK mode 1).
+//!
+//! **Step assessment and radius: NL2SOL's** (`DA7SST`/`DG7LIT`; tuning
+//! constants `TUNER1` = 0.1, `TUNER2` = 10⁻⁴, `TUNER3` = 0.75, `RDFCMN` = 0.1,
+//! `RDFCMX` = 4, `INCFAC` = 2). With `ρ` = actual / predicted reduction:
+//! `ρ < 10⁻⁴` rejects the step (retried once with the other model when that
+//! one would have predicted the outcome, else with `Δ = γ‖Ds‖`, `γ ∈ [0.1,
+//! ½]` from Fletcher's quadratic through `f`, its slope and `f(x+s)`);
+//! `ρ ≤ 0.1` accepts it with `Δ = γ‖Ds‖` (after one retry with the other
+//! model, kept as the fallback); a *very good* step, whose decrease is at
+//! least ¾ of the first-order prediction `−gᵀs`, raises the radius to
+//! `max(Δ, 4‖Ds‖)` (2 to 4 by the same quadratic when the decrease is below
+//! ⅞ of it) and, when it was cut short by the radius while the Newton step of
+//! the model is at least twice as long and promises ≥ 1.2× the decrease
+//! obtained, is *recomputed with the larger radius on the same Jacobian*:
+//! one evaluation where growing the radius iteration by iteration costs a
+//! Jacobian each. If the longer step does no better the shorter one is
+//! accepted, with its own radius (NL2SOL keeps the larger one), and at most
+//! two such increases are made per iteration (NL2SOL has no limit: see
+//! `MAX_RADIUS_INCREASES` for BoxBOD). Any other accepted step keeps `Δ`
+//! (never shrinking it below `‖Ds‖`), after which NL2SOL's *gradient tests*
+//! (`TUNER4`/`TUNER5`) run at the next point and double the radius when the
+//! model's gradient there was accurate (`‖D⁻¹(g₀ + H s − g)‖ ≤ ½‖D⁻¹g₀‖`) or
+//! `f` still falls steeply along the step (`gᵀs < ¾ g₀ᵀs`).
+//! `Δ₀ = 0.1‖D x₀‖` (MINPACK's rule with `factor = 0.1`, and at most the
+//! first step's length) unless [`Settings::initial_trust_radius`] is given.
 //!
 //! **Two models, NL2SOL's adaptive switching** (Dennis, Gay & Welsch 1981,
 //! "An adaptive nonlinear least-squares algorithm", ACM TOMS 7). Besides the
@@ -137,10 +151,11 @@
 //! * NIST StRD, 27 problems × 2 starts, LRE ≥ 4 in every parameter: 54/54
 //!   with forward differences (step 1e-7) and `convergence_tolerance` 1e-10
 //!   (median 54 evaluations incl. FD), 54/54 with central differences at
-//!   1e-10 (median 102) and 1e-12 (median 112); Dakota NL2SOL: 49/54.
+//!   1e-10 (median 102) and 1e-12 (median 111); Dakota NL2SOL: 49/54.
 //!   With the parameters rounded to 16 digits, as the decks' parameters file
-//!   carries them, 53/54 forward and central: MGH17 start 1 is chaotic in
-//!   its first steps and a 1e-16 perturbation changes its end.
+//!   carries them, also 54/54 forward and central (medians 54 and 100.5).
+//!   MGH17 start 1 is chaotic in its first steps (a 1e-16 perturbation
+//!   changes its path) and now needs 4,700 evaluations through a long valley.
 //! * Moré–Garbow–Hillstrom, 35 functions: 34/35 reach a minimum listed in
 //!   the paper (central or forward differences); the trigonometric function
 //!   ends in its known local minimum 2.79506e-5.

@@ -151,6 +151,21 @@ impl SymEigen {
         Some(c.iter().zip(&self.values).map(|(c, m)| c * c / m).sum())
     }
 
+    /// `‖A⁻¹g‖` when `A` is positive definite.
+    pub fn newton_norm(&self, g: &[f64]) -> Option<f64> {
+        if !self.positive_definite() {
+            return None;
+        }
+        let c = self.project(g);
+        Some(
+            c.iter()
+                .zip(&self.values)
+                .map(|(c, m)| (c / m) * (c / m))
+                .sum::<f64>()
+                .sqrt(),
+        )
+    }
+
     /// The minimiser of `gᵀs + ½ sᵀA s` over `‖s‖ ≤ Δ` and its
     /// multiplier `λ ≥ 0` (`(A + λI) s = −g`, `A + λI` positive
     /// semidefinite): the Newton step when `A` is positive definite and the

@@ -27,21 +27,25 @@
 //! norm, which depends on the units of the residuals; this solver uses
 //! MINPACK's rule `factor·‖D x₀‖` with `factor = 0.1`, the cautious end of
 //! MINPACK's documented range 0.1–100, so the first step can change `x` by
-//! at most a tenth of its size in the scaled norm (the radius then doubles
-//! on every good step). Measured on the NIST StRD decks of
-//! `scripts/nist-decks` (forward differences, step 1e-7,
-//! `convergence_tolerance` 1e-10, library level, with the augmented model):
+//! at most a tenth of its size in the scaled norm (NL2SOL's radius rules
+//! then let it grow up to fourfold per step, see [`optim`](super)). Measured
+//! on the NIST StRD and MGH decks of `scripts/nist-decks` with the library
+//! survey of `src/optim/tests/survey.rs` (parameters rounded to 16 digits as
+//! the decks carry them; `convergence_tolerance` 1e-10, step 1e-7; median
+//! evaluations include the final statistics Jacobian, as in the decks;
+//! Dakota's: NIST 55.5 / 103, MGH 79 / 141):
 //!
-//! | factor | NIST solved (forward / central) | median evals (forward) | MGH solved, median evals |
+//! | factor | NIST solved (forward / central) | NIST median (forward / central) | MGH solved, median (forward / central) |
 //! |---|---|---|---|
-//! | 1 | 52/54 / 52/54 (Bennett5/1, MGH17/1: the first steps overshoot into a curved valley and the iteration crawls along it) | 54 | 34/35, 71 |
-//! | 0.3 | 54/54 / 53/54 | 56 | 33/35, 73 |
-//! | **0.1** | **54/54 / 54/54** | 54 | 34/35, 76–78 |
-//! | 0.01 | 51/54 / 51/54 | 65.5 | 33/35, 100 |
+//! | 1 | 51/54 / 51/54 (among them BoxBOD/1, whose first steps throw `b₂` to ~110, where `exp(−b₂x)` and its column of `J` vanish, and Bennett5/1) | 55 / 102 | 35/35, 75 / 126 |
+//! | 0.3 | 53/54 / 53/54 | 57.5 / 102 | 33/35, 68 / 126 |
+//! | **0.1** | **54/54 / 54/54** | 54 / 100.5 | 34/35, 66 / 126 |
+//! | 0.03 | 53/54 / 52/54 | 63 / 117.5 | 34/35, 67 / 127 |
+//! | 0.01 | 52/54 / 52/54 | 55 / 102.5 | 34/35, 69 / 128 |
 //!
-//! Before the augmented model, 1 gave 52/54 and MINPACK's usual 100 gave
-//! 51/54 (BoxBOD start 1 lost on its first step). Pass `Some(r)` to
-//! reproduce a deck's `initial_trust_radius r`.
+//! Choosing the constant on the suite it is scored on is a weakness: each
+//! value wins or loses a few cases by the path its first steps take. Pass
+//! `Some(r)` to reproduce a deck's `initial_trust_radius r`.
 //!
 //! Sources for the keyword meanings: Dakota reference manual pages
 //! `method-nl2sol`, `method-nl2sol-x_conv_tol`, `-absolute_conv_tol`,

@@ -21,7 +21,7 @@
 //! 2.79506...·10⁻⁵ (n = 10), which is documented elsewhere (e.g. gonum's
 //! `optimize/functions`) but not in the paper; the table flags it.
 
-use super::support::median;
+use super::support::{deck_tight, median};
 use crate::optim::{minimize, Bounds, EvalFailure, JacobianMethod, Residuals, Settings};
 
 type Fun = fn(&[f64], &mut [f64]);
@@ -842,20 +842,28 @@ fn mgh_all_35_reach_a_listed_minimum() {
 }
 
 /// The deck settings of `scripts/nist-decks` (`x_conv_tol` left at Dakota's
-/// 1e-5; forward differences, step 1e-7, `convergence_tolerance` 1e-10).
-/// Issue 3's target is ≥ 32 of the functions; the trigonometric function
-/// (26) may end in its local minimum.
+/// 1e-5; forward or central differences, step 1e-7,
+/// `convergence_tolerance` 1e-10; the final statistics Jacobian counted, as
+/// in the decks). Issue 3's target is ≥ 32 of the functions and a median
+/// evaluation count no higher than Dakota's on the same decks (79 forward,
+/// 141 central, `docs/nist.md`); measured 34/35 with medians 66 and 126. The
+/// trigonometric function (26) ends in its local minimum 2.79506e-5, where
+/// Dakota's path reaches 0.
 #[test]
 fn mgh_deck_settings() {
-    let tight = Settings {
-        convergence_tolerance: 1e-10,
-        fd_step: 1e-7,
-        max_iterations: 1000,
-        max_function_evaluations: 5000,
-        compute_statistics: false,
-        ..Settings::default()
+    let tight = deck_tight();
+    let central = Settings {
+        jacobian: JacobianMethod::CentralDifference,
+        ..tight.clone()
     };
     let (s, m, failed) = run_all(&tight, std::env::var_os("OPTIM_TABLE").is_some());
+    let (sc, mc, failed_c) = run_all(&central, false);
     println!("deck settings: solved {s}/35, median evaluations {m}, not solved {failed:?}");
+    println!(
+        "deck settings, central: solved {sc}/35, median evaluations {mc}, not solved {failed_c:?}"
+    );
     assert!(s >= 34, "{failed:?}");
+    assert!(sc >= 34, "{failed_c:?}");
+    assert!(m <= 79.0, "forward median {m}");
+    assert!(mc <= 141.0, "central median {mc}");
 }

@@ -10,3 +10,4 @@ mod bounded;
 mod mgh;
 mod nist;
 mod support;
+mod survey;

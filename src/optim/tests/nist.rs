@@ -5,7 +5,7 @@
 //! LRE ≥ 4 (LRE = −log10(|x − c|/|c|), capped at 15), the criterion of
 //! McCullough (1999) used for NL2SOL, MINPACK and scipy comparisons.
 
-use super::support::{lre, median};
+use super::support::{deck_tight, lre, median};
 use crate::optim::{
     minimize, Bounds, EvalFailure, JacobianMethod, Residuals, Settings, Statistics,
 };
@@ -23,6 +23,21 @@ pub struct Nist {
     /// Round the parameters to 16 significant digits before evaluating (see
     /// [`run_all`]).
     pub round16: bool,
+}
+
+impl Nist {
+    /// Starting point 1 or 2.
+    pub fn start(&self, k: usize) -> Vec<f64> {
+        self.params.iter().map(|v| v[k - 1]).collect()
+    }
+
+    /// The smallest LRE of `x` against the certified values.
+    pub fn min_lre(&self, x: &[f64]) -> f64 {
+        x.iter()
+            .zip(&self.params)
+            .map(|(&x, c)| lre(x, c[2]))
+            .fold(f64::INFINITY, f64::min)
+    }
 }
 
 impl Residuals for Nist {
@@ -218,14 +233,9 @@ fn run_all(settings: &Settings, table: bool, round16: bool) -> (usize, f64, Vec<
         let mut p = load(name);
         p.round16 = round16;
         for start in 0..2 {
-            let x0: Vec<f64> = p.params.iter().map(|v| v[start]).collect();
+            let x0 = p.start(start + 1);
             let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), settings).unwrap();
-            let min_lre = rep
-                .x
-                .iter()
-                .zip(&p.params)
-                .map(|(&x, c)| lre(x, c[2]))
-                .fold(f64::INFINITY, f64::min);
+            let min_lre = p.min_lre(&rep.x);
             if min_lre >= 4.0 {
                 solved += 1;
             } else {
@@ -390,26 +400,21 @@ fn standard_errors_match_certified_standard_deviations() {
 /// `convergence_tolerance 1e-10`, `fd_step_size 1e-7` forward, limits 1000 /
 /// 5000; `central` the same with central differences; the parameters are
 /// rounded to the 16 digits the decks' parameters file carries. Issue 3's
-/// target: ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks); reached: 53/54
-/// both, median 54 (forward) and 102 (central) evaluations. MGH17 start 1 is
-/// solved with exact parameters (configurations A–C above) but not with the
-/// 16-digit rounding: from (50, 150, −100, 1, 2) the first steps are
-/// chaotic (trial points with non-finite residuals, then a near-singular
-/// valley), and a 1e-16 perturbation sends the iteration to a
-/// different end; Dakota fails it too (singular convergence). Regression
-/// guards for the solver changes measured on this suite: the FD floor
-/// relative to the start (Hahn1 both starts), the component-wise
-/// x-convergence test (MGH09 start 1), the cautious `Δ₀` (BoxBOD and
-/// Bennett5 start 1) and the augmented model (ENSO both starts).
+/// target: ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks) with a median
+/// evaluation count no higher than Dakota's on the same decks (55.5 forward,
+/// 103 central, `docs/nist.md`; FD and the final statistics Jacobian
+/// included on both sides); reached: 54/54 both, medians 54 and 100.5.
+/// MGH17 start 1 is chaotic in its first steps (trial points with
+/// non-finite residuals, then a near-singular valley): a 1e-16 perturbation
+/// changes its path, and Dakota fails it (singular convergence); it is not
+/// among the guarded cases. Regression guards for the solver changes
+/// measured on this suite: the FD floor relative to the start (Hahn1 both
+/// starts), the component-wise x-convergence test (MGH09 start 1), the
+/// cautious `Δ₀` and the limit of two radius increases per iteration (BoxBOD
+/// and Bennett5 start 1) and the augmented model (ENSO both starts).
 #[test]
 fn nist_strd_deck_settings() {
-    let tight = Settings {
-        convergence_tolerance: 1e-10,
-        fd_step: 1e-7,
-        max_iterations: 1000,
-        max_function_evaluations: 5000,
-        ..Settings::default()
-    };
+    let tight = deck_tight();
     let central = Settings {
         jacobian: JacobianMethod::CentralDifference,
         ..tight.clone()
@@ -433,40 +438,7 @@ fn nist_strd_deck_settings() {
     }
     assert!(st >= 53, "tight: {ft:?}");
     assert!(sc >= 53, "central: {fc:?}");
-}
-
-/// Debugging aid: `OPTIM_CASE=Bennett5/1` runs one case with the tight deck
-/// settings (ignored by default); `OPTIM_ROUND16=1` rounds the parameters as
-/// the decks' parameters file does.
-#[test]
-#[ignore]
-fn nist_one_case() {
-    let Ok(case) = std::env::var("OPTIM_CASE") else {
-        return;
-    };
-    let (name, start) = case.split_once('/').unwrap();
-    let name = NAMES.iter().find(|n| **n == name).unwrap();
-    let start: usize = start.parse().unwrap();
-    let p = load(name);
-    let settings = Settings {
-        convergence_tolerance: 1e-10,
-        fd_step: 1e-7,
-        max_iterations: 1000,
-        max_function_evaluations: 5000,
-        ..Settings::default()
-    };
-    let mut p = p;
-    p.round16 = std::env::var_os("OPTIM_ROUND16").is_some();
-    let x0: Vec<f64> = p.params.iter().map(|v| v[start - 1]).collect();
-    let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &settings).unwrap();
-    let lres: Vec<f64> = rep
-        .x
-        .iter()
-        .zip(&p.params)
-        .map(|(&x, c)| lre(x, c[2]))
-        .collect();
-    println!(
-        "{case}: {:?} LRE {lres:?} evals {:?} {:?}",
-        rep.x, rep.evaluations, rep.termination
-    );
+    // Dakota 6.24's medians on the same decks (docs/nist.md).
+    assert!(mt <= 55.5, "tight median {mt}");
+    assert!(mc <= 103.0, "central median {mc}");
 }

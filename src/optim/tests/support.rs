@@ -1,6 +1,6 @@
 //! Helpers shared by the reference tests.
 
-use crate::optim::{EvalFailure, Residuals};
+use crate::optim::{EvalFailure, Residuals, Settings};
 
 /// A problem given by a closure `f(x, out)`.
 pub struct FnProblem<F> {
@@ -50,5 +50,19 @@ pub fn median(v: &mut [usize]) -> f64 {
         v[k / 2] as f64
     } else {
         0.5 * (v[k / 2 - 1] + v[k / 2]) as f64
+    }
+}
+
+/// The solver settings `mlsm calibrate` derives from the `tight` decks of
+/// `scripts/nist-decks`: `convergence_tolerance 1e-10`, `fd_step_size 1e-7`
+/// (forward), `max_iterations 1000`, `max_function_evaluations 5000`, the
+/// other keywords at Dakota's defaults (`x_conv_tol` 1e-5, …).
+pub fn deck_tight() -> Settings {
+    Settings {
+        convergence_tolerance: 1e-10,
+        fd_step: 1e-7,
+        max_iterations: 1000,
+        max_function_evaluations: 5000,
+        ..Settings::default()
     }
 }
