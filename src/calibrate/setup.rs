@@ -297,7 +297,7 @@ fn expand(v: &[f64], n: usize) -> Vec<f64> {
 /// | `absolute_conv_tol` | `absolute_conv_tol` | 1e-20 |
 /// | `singular_conv_tol` | `singular_conv_tol` | 1e-10 |
 /// | `singular_radius` | `singular_radius` | 1 |
-/// | `initial_trust_radius` | `initial_trust_radius` | MINPACK's `factor·‖D x₀‖`, factor 0.1 (see [`Settings`]) |
+/// | `initial_trust_radius` | `initial_trust_radius` | `max(0.1‖D x₀‖, 0.3)`: MINPACK's relative rule with an absolute floor (see [`Settings`]) |
 /// | `max_iterations` | same | 1000 ([`BUILTIN_MAX_ITERATIONS`]); **Dakota uses 100** |
 /// | `max_function_evaluations` | same | 1000 (trial points; finite differences not counted, as in Dakota) |
 /// | `jacobian` | `interval_type` | forward |

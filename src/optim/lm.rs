@@ -30,7 +30,8 @@ const SWITCH_FUZZ: f64 = 1.5;
 const MAX_RADIUS_INCREASES: i32 = 2;
 /// Trust-region shrink factor after a failed trial evaluation.
 const FAILURE_SHRINK: f64 = 0.25;
-/// `Δ₀ = factor·‖D x₀‖` (MINPACK's `factor`, documented range 0.1–100).
+/// `Δ₀ = factor·‖D x₀‖` (MINPACK's `factor`, documented range 0.1–100),
+/// floored by [`INITIAL_RADIUS_FLOOR`].
 /// 0.1, the cautious end of MINPACK's range, lets the first step change `x`
 /// by at most a tenth of its size in the scaled norm; NL2SOL starts small
 /// too (`LMAX0 = 1`) and lets the radius grow up to fourfold per step.
@@ -38,6 +39,20 @@ const FAILURE_SHRINK: f64 = 0.25;
 /// `exp(−b₂x)` vanishes; with 1, BoxBOD and Bennett5 start 1 are lost (see
 /// [`Settings::initial_trust_radius`] for the measurements).
 const INITIAL_RADIUS_FACTOR: f64 = 0.1;
+/// Floor of `Δ₀` in the scaled norm `‖D s‖`, which has the units of the
+/// residuals (`D` holds the column norms of `J`): NL2SOL's own initial bound
+/// is this kind of absolute radius (`LMAX0/(1 + PHMXFC)` = 1/1.1). With the
+/// floor, problems whose residuals are small beside `‖D x₀‖`'s tenth (the
+/// MGH functions) start with steps of NL2SOL's size, and large-residual ones
+/// (most NIST problems) keep the relative rule. Measured with the survey of
+/// `src/optim/tests/survey.rs` (`Δ₀ = max(floor, 0.1‖D x₀‖)`): every floor
+/// from 0.2 to 1.5 solves 54/54 NIST and 35/35 MGH in all three deck
+/// variants and is worse than Dakota on no case; without it (or with 0.03
+/// or 0.1) the trigonometric function ends in its local minimum. The medians
+/// decide within that range (tight NIST / MGH, Dakota 55.5 / 79): 0.2 → 55 /
+/// 60, **0.3 → 54 / 60**, 0.5 → 54 / 64, 0.7 → 54 / 66, 1/1.1 → 58.5 / 66,
+/// 1.5 → 57.5 / 78.
+const INITIAL_RADIUS_FLOOR: f64 = 0.3;
 
 /// The bounded Levenberg–Marquardt solver: holds validated settings; the
 /// problem and the iteration state are separate.
@@ -587,8 +602,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             if first {
                 delta = match s.initial_trust_radius {
                     Some(d) => d,
-                    None if xnorm > 0.0 => INITIAL_RADIUS_FACTOR * xnorm,
-                    None => INITIAL_RADIUS_FACTOR,
+                    None => (INITIAL_RADIUS_FACTOR * xnorm).max(INITIAL_RADIUS_FLOOR),
                 };
             }
             let g = jt_mul(&jac, m, n, &r);

@@ -60,8 +60,9 @@
 //! (`TUNER4`/`TUNER5`) run at the next point and double the radius when the
 //! model's gradient there was accurate (`‖D⁻¹(g₀ + H s − g)‖ ≤ ½‖D⁻¹g₀‖`) or
 //! `f` still falls steeply along the step (`gᵀs < ¾ g₀ᵀs`).
-//! `Δ₀ = 0.1‖D x₀‖` (MINPACK's rule with `factor = 0.1`, and at most the
-//! first step's length) unless [`Settings::initial_trust_radius`] is given.
+//! `Δ₀ = max(0.1‖D x₀‖, 0.3)` (MINPACK's relative rule with `factor = 0.1`,
+//! floored by an absolute radius like NL2SOL's `LMAX0`, and at most the first
+//! step's length) unless [`Settings::initial_trust_radius`] is given.
 //!
 //! **Two models, NL2SOL's adaptive switching** (Dennis, Gay & Welsch 1981,
 //! "An adaptive nonlinear least-squares algorithm", ACM TOMS 7). Besides the
@@ -156,9 +157,9 @@
 //!   carries them, also 54/54 forward and central (medians 54 and 100.5).
 //!   MGH17 start 1 is chaotic in its first steps (a 1e-16 perturbation
 //!   changes its path) and now needs 4,700 evaluations through a long valley.
-//! * Moré–Garbow–Hillstrom, 35 functions: 34/35 reach a minimum listed in
-//!   the paper (central or forward differences); the trigonometric function
-//!   ends in its known local minimum 2.79506e-5.
+//! * Moré–Garbow–Hillstrom, 35 functions: all 35 reach a minimum listed in
+//!   the paper (central or forward differences); without the floor of `Δ₀`
+//!   the trigonometric function ended in its local minimum 2.79506e-5.
 //! * Bounds: optima on a bound exactly (LRE 15) with the free parameters to
 //!   LRE ≥ 6 against closed forms or an independent golden-section search;
 //!   Gay's bounded MGH variants; a recording wrapper shows no request outside

@@ -824,8 +824,9 @@ fn run_all(settings: &Settings, table: bool) -> (usize, f64, Vec<usize>) {
 }
 
 /// All 35 functions from the standard starts, central and forward
-/// differences: 34/35 each; the trigonometric function (26) ends in its
-/// local minimum 2.79506e-5, which the paper does not list.
+/// differences: 35/35 each. Without the absolute floor of the initial trust
+/// radius the trigonometric function (26) ended in its local minimum
+/// 2.79506e-5, which the paper does not list; the test guards that.
 #[test]
 fn mgh_all_35_reach_a_listed_minimum() {
     let central = mgh_settings();
@@ -837,8 +838,8 @@ fn mgh_all_35_reach_a_listed_minimum() {
     let (sf, mf, ff) = run_all(&forward, false);
     println!("central: solved {sc}/35, median evaluations {mc}, not solved {fc:?}");
     println!("forward: solved {sf}/35, median evaluations {mf}, not solved {ff:?}");
-    assert!(sc >= 34, "central: {fc:?}");
-    assert!(sf >= 34, "forward: {ff:?}");
+    assert!(sc >= 35, "central: {fc:?}");
+    assert!(sf >= 35, "forward: {ff:?}");
 }
 
 /// The deck settings of `scripts/nist-decks` (`x_conv_tol` left at Dakota's
@@ -846,9 +847,9 @@ fn mgh_all_35_reach_a_listed_minimum() {
 /// `convergence_tolerance` 1e-10; the final statistics Jacobian counted, as
 /// in the decks). Issue 3's target is ≥ 32 of the functions and a median
 /// evaluation count no higher than Dakota's on the same decks (79 forward,
-/// 141 central, `docs/nist.md`); measured 34/35 with medians 66 and 126. The
-/// trigonometric function (26) ends in its local minimum 2.79506e-5, where
-/// Dakota's path reaches 0.
+/// 141 central, `docs/nist.md`); measured 35/35 with medians 60 and 105
+/// (the trigonometric function, 26, needs the floor of the initial radius,
+/// as above).
 #[test]
 fn mgh_deck_settings() {
     let tight = deck_tight();
@@ -862,8 +863,8 @@ fn mgh_deck_settings() {
     println!(
         "deck settings, central: solved {sc}/35, median evaluations {mc}, not solved {failed_c:?}"
     );
-    assert!(s >= 34, "{failed:?}");
-    assert!(sc >= 34, "{failed_c:?}");
+    assert!(s >= 35, "{failed:?}");
+    assert!(sc >= 35, "{failed_c:?}");
     assert!(m <= 79.0, "forward median {m}");
     assert!(mc <= 141.0, "central median {mc}");
 }
