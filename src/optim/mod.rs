@@ -156,7 +156,7 @@
 //!   With the parameters rounded to 16 digits, as the decks' parameters file
 //!   carries them, also 54/54 forward and central (medians 54 and 100.5).
 //!   MGH17 start 1 is chaotic in its first steps (a 1e-16 perturbation
-//!   changes its path) and now needs 4,700 evaluations through a long valley.
+//!   changes its path) and now needs 4,203 evaluations through a long valley.
 //! * Moré–Garbow–Hillstrom, 35 functions: all 35 reach a minimum listed in
 //!   the paper (central or forward differences); without the floor of `Δ₀`
 //!   the trigonometric function ended in its local minimum 2.79506e-5.
