@@ -369,6 +369,13 @@ fn reldx(x: &[f64], x1: &[f64]) -> f64 {
     worst
 }
 
+/// After a rejected trial: the step was already below `false_conv_tol`
+/// (relative size `rel`), or the radius `delta` has shrunk to rounding level
+/// beside `‖D x‖ = xnorm`; no smaller step is worth trying.
+fn radius_exhausted(rel: f64, delta: f64, xnorm: f64, s: &Settings) -> bool {
+    rel <= s.false_conv_tol || delta <= f64::EPSILON * xnorm || delta < f64::MIN_POSITIVE
+}
+
 /// `J v` (`J` column-major `m × n`).
 fn j_mul(jac: &[f64], m: usize, v: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; m];
@@ -798,10 +805,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                         delta = FAILURE_SHRINK * delta.min(pnorm);
                         par /= FAILURE_SHRINK;
                         radinc -= 1;
-                        if reldx(&x, &trial) <= s.false_conv_tol
-                            || delta <= f64::EPSILON * xnorm
-                            || delta < f64::MIN_POSITIVE
-                        {
+                        if radius_exhausted(reldx(&x, &trial), delta, xnorm, s) {
                             break 'outer Termination::TrialEvaluationsFailed { message };
                         }
                         continue;
@@ -873,10 +877,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     delta = shrink * pnorm;
                     par /= shrink;
                     radinc -= 1;
-                    if reldx(&x, &trial) <= s.false_conv_tol
-                        || delta <= f64::EPSILON * xnorm
-                        || delta < f64::MIN_POSITIVE
-                    {
+                    if radius_exhausted(reldx(&x, &trial), delta, xnorm, s) {
                         break 'outer Termination::FalseConvergence;
                     }
                     continue;

@@ -142,21 +142,21 @@ impl SymEigen {
         big > 0.0 && self.values.iter().all(|&v| v > 1e-14 * big)
     }
 
+    /// `Vᵀ g` when `A` is positive definite (the Newton step is then
+    /// `−Σ cᵢ/μᵢ vᵢ`).
+    fn newton_coefficients(&self, g: &[f64]) -> Option<Vec<f64>> {
+        self.positive_definite().then(|| self.project(g))
+    }
+
     /// `gᵀA⁻¹g` when `A` is positive definite.
     pub fn inverse_quadratic(&self, g: &[f64]) -> Option<f64> {
-        if !self.positive_definite() {
-            return None;
-        }
-        let c = self.project(g);
+        let c = self.newton_coefficients(g)?;
         Some(c.iter().zip(&self.values).map(|(c, m)| c * c / m).sum())
     }
 
     /// `‖A⁻¹g‖` when `A` is positive definite.
     pub fn newton_norm(&self, g: &[f64]) -> Option<f64> {
-        if !self.positive_definite() {
-            return None;
-        }
-        let c = self.project(g);
+        let c = self.newton_coefficients(g)?;
         Some(
             c.iter()
                 .zip(&self.values)
