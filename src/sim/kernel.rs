@@ -53,11 +53,6 @@ pub struct RowOut<'a> {
     pub th: &'a mut [f64],
 }
 
-#[inline(always)]
-fn sgn(x: f64) -> f64 {
-    ((x > 0.0) as u8 as f64) - ((x < 0.0) as u8 as f64)
-}
-
 /// Bond-sum accumulators of one node, from which forces and moment follow.
 /// The `w` weights (1.0 or 0.0) switch bonds on or off; multiplying by 1.0 is exact.
 #[inline(always)]
@@ -119,23 +114,153 @@ fn node_forces(
     (-k.kn * a + k.ks * d, -k.kn * b - k.ks * c, -k.ks * hd * e)
 }
 
-/// Damping and leapfrog update of one degree of freedom; returns (v', u').
-#[inline(always)]
-fn advance<const DAMPED: bool>(
-    k: &KernelConsts,
-    g: f64,
-    v: f64,
-    u: f64,
-    dtm: f64,
-    decay: f64,
-) -> (f64, f64) {
-    let g = if DAMPED {
-        g * (1.0 - k.zeta * sgn(g) * sgn(v + 0.5 * g * dtm))
-    } else {
-        g
-    };
-    let v = (v + g * dtm) * decay;
-    (v, u + v * k.dt)
+/// Coefficients of the interior stencil, derived once from [`KernelConsts`].
+///
+/// With all six bonds present, the bond sums of [`node_forces`] pair each bond with its
+/// opposite (directions b and b+3). For the pair along (c, s), with neighbour sums
+/// `S = f_b + f_{b+3}` and differences `D = f_b − f_{b+3}` of each field f,
+/// ```text
+/// F_x = −(2u_x − S_x)(Kn c² + Ks s²) − (2u_y − S_y) cs (Kn − Ks) + Ks (d/2) s D_θ
+/// F_y = −(2u_x − S_x) cs (Kn − Ks) − (2u_y − S_y)(Kn s² + Ks c²) − Ks (d/2) c D_θ
+/// M   = −Ks (d/2) (s D_x − c D_y + (d/2)(2θ + S_θ))
+/// ```
+/// The node's own rotation drops out of the forces. Summed over the pairs (1, 0),
+/// (½, √3/2), (−½, √3/2) this needs about half the arithmetic of six separate bonds.
+#[derive(Debug, Clone, Copy)]
+pub struct Stencil {
+    /// The constants it was derived from (for the six-bond form at boundary nodes).
+    pub k: KernelConsts,
+    kn: f64,
+    ks: f64,
+    /// (Kn + 3Ks)/4 and (3Kn + Ks)/4.
+    a1: f64,
+    a2: f64,
+    /// (√3/4)(Kn − Ks).
+    b: f64,
+    /// Ks d/2, Ks (d/2)(√3/2), Ks (d/2)².
+    kh: f64,
+    khc: f64,
+    khh: f64,
+    /// 1 − ζ and 1 + ζ.
+    damp_less: f64,
+    damp_more: f64,
+    dt: f64,
+}
+
+impl Stencil {
+    pub fn new(k: &KernelConsts) -> Stencil {
+        Stencil {
+            k: *k,
+            kn: k.kn,
+            ks: k.ks,
+            a1: 0.25 * (k.kn + 3.0 * k.ks),
+            a2: 0.25 * (3.0 * k.kn + k.ks),
+            b: 0.5 * SQRT3_2 * (k.kn - k.ks),
+            kh: k.ks * k.hd,
+            khc: k.ks * k.hd * SQRT3_2,
+            khh: k.ks * k.hd * k.hd,
+            damp_less: 1.0 - k.zeta,
+            damp_more: 1.0 + k.zeta,
+            dt: k.dt,
+        }
+    }
+
+    /// Forces and moment on a node with all six bonds, from its own values `c = (u_x, u_y, θ)`
+    /// and its neighbours' `e` (east, b = 0), `ne` (b = 1), `nw` (b = 2), `w` (b = 3),
+    /// `sw` (b = 4), `se` (b = 5).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    pub fn forces(
+        &self,
+        c: [f64; 3],
+        e: [f64; 3],
+        ne: [f64; 3],
+        nw: [f64; 3],
+        w: [f64; 3],
+        sw: [f64; 3],
+        se: [f64; 3],
+    ) -> (f64, f64, f64) {
+        let [ux, uy, th] = c;
+        // Pair 0 (E, W), pair 1 (NE, SW), pair 2 (NW, SE).
+        let (sx0, sy0, st0) = (e[0] + w[0], e[1] + w[1], e[2] + w[2]);
+        let (dy0, dt0) = (e[1] - w[1], e[2] - w[2]);
+        let (sx1, sy1, st1) = (ne[0] + sw[0], ne[1] + sw[1], ne[2] + sw[2]);
+        let (dx1, dy1, dt1) = (ne[0] - sw[0], ne[1] - sw[1], ne[2] - sw[2]);
+        let (sx2, sy2, st2) = (nw[0] + se[0], nw[1] + se[1], nw[2] + se[2]);
+        let (dx2, dy2, dt2) = (nw[0] - se[0], nw[1] - se[1], nw[2] - se[2]);
+        let x0 = 2.0f64.mul_add(ux, -sx0);
+        let y0 = 2.0f64.mul_add(uy, -sy0);
+        let x12 = 4.0f64.mul_add(ux, -(sx1 + sx2));
+        let y12 = 4.0f64.mul_add(uy, -(sy1 + sy2));
+        let fx = (-self.kn).mul_add(
+            x0,
+            (-self.a1).mul_add(x12, self.b.mul_add(sy1 - sy2, self.khc * (dt1 + dt2))),
+        );
+        let fy = (-self.ks).mul_add(
+            y0,
+            (-self.a2).mul_add(
+                y12,
+                self.b
+                    .mul_add(sx1 - sx2, -self.kh * 0.5f64.mul_add(dt1 - dt2, dt0)),
+            ),
+        );
+        let rot = SQRT3_2.mul_add(dx1 + dx2, (-0.5f64).mul_add(dy1 - dy2, -dy0));
+        let m = (-self.kh).mul_add(rot, -self.khh * 6.0f64.mul_add(th, st0 + (st1 + st2)));
+        (fx, fy, m)
+    }
+
+    /// Cundall's damping of one generalised force: `G (1 − ζ sgn(G) sgn(p))` with
+    /// `p = v + GΔt/2m`, as a choice among 1 − ζ, 1 + ζ (by the sign bits of G and p) and 1
+    /// (p = 0). G = ±0 needs no case of its own: every factor is ≥ 0, so G·factor keeps G's
+    /// zero. The same bits as the product of signs, with no sign function in the loop.
+    #[inline(always)]
+    fn damp(&self, g: f64, v: f64, dtm: f64) -> f64 {
+        let p = (0.5 * g).mul_add(dtm, v);
+        let differ = ((g.to_bits() ^ p.to_bits()) as i64) < 0;
+        let f = if differ {
+            self.damp_more
+        } else {
+            self.damp_less
+        };
+        let f = if p == 0.0 { 1.0 } else { f };
+        g * f
+    }
+
+    /// Damping and leapfrog update of one degree of freedom; returns (v', u').
+    #[inline(always)]
+    fn advance<const DAMPED: bool>(
+        &self,
+        g: f64,
+        v: f64,
+        u: f64,
+        dtm: f64,
+        decay: f64,
+    ) -> (f64, f64) {
+        let g = if DAMPED { self.damp(g, v, dtm) } else { g };
+        let v = g.mul_add(dtm, v) * decay;
+        (v, v.mul_add(self.dt, u))
+    }
+}
+
+/// One field's three rows around an interior run of `n` nodes: `up[i]`, `up[i + 1]` are the
+/// NW and NE neighbours of node i, `mid[i]`, `mid[i + 1]`, `mid[i + 2]` its W neighbour, itself
+/// and its E neighbour, `dn[i]`, `dn[i + 1]` its SW and SE neighbours.
+#[derive(Clone, Copy)]
+struct Rows<'a> {
+    up: &'a [f64],
+    mid: &'a [f64],
+    dn: &'a [f64],
+}
+
+impl<'a> Rows<'a> {
+    #[inline(always)]
+    fn new(f: &'a [f64], a: usize, n: usize, up: usize, dn: usize) -> Rows<'a> {
+        Rows {
+            up: &f[up..][..n + 1],
+            mid: &f[a - 1..][..n + 2],
+            dn: &f[dn..][..n + 1],
+        }
+    }
 }
 
 /// A contiguous run of nodes in one row with all six bonds present.
@@ -143,36 +268,25 @@ fn advance<const DAMPED: bool>(
 /// `a` is the global padded index of the first node, `la` its index in the row-local output
 /// slices, `n` the run length, `off` the neighbour offsets for this row's shift.
 #[inline(always)]
-pub fn interior_run<'a, const DAMPED: bool>(
-    k: &KernelConsts,
-    inp: &Inputs<'a>,
+#[allow(clippy::too_many_arguments)]
+pub fn interior_run<const DAMPED: bool>(
+    st: &Stencil,
+    inp: &Inputs,
     out: &mut RowOut,
     a: usize,
     la: usize,
     n: usize,
     off: &[isize; 6],
 ) {
-    // Slices of equal length n let the compiler drop bounds checks and vectorise.
-    let nb = |s: &'a [f64], o: isize| -> &'a [f64] { &s[(a as isize + o) as usize..][..n] };
-    let cx = &inp.ux[a..][..n];
-    let cy = &inp.uy[a..][..n];
-    let ct = &inp.th[a..][..n];
-    let (x0, x1, x2) = (nb(inp.ux, off[0]), nb(inp.ux, off[1]), nb(inp.ux, off[2]));
-    let (x3, x4, x5) = (nb(inp.ux, off[3]), nb(inp.ux, off[4]), nb(inp.ux, off[5]));
-    let (y0, y1, y2) = (nb(inp.uy, off[0]), nb(inp.uy, off[1]), nb(inp.uy, off[2]));
-    let (y3, y4, y5) = (nb(inp.uy, off[3]), nb(inp.uy, off[4]), nb(inp.uy, off[5]));
-    let (t0, t1, t2) = (nb(inp.th, off[0]), nb(inp.th, off[1]), nb(inp.th, off[2]));
-    let (t3, t4, t5) = (nb(inp.th, off[3]), nb(inp.th, off[4]), nb(inp.th, off[5]));
-    let dtm = &inp.dtm[a..][..n];
-    let dti = &inp.dti[a..][..n];
-    let dec = &inp.decay[a..][..n];
+    // off[2] is NW, off[4] is SW (see Lattice::offsets).
+    let up = (a as isize + off[2]) as usize;
+    let dn = (a as isize + off[4]) as usize;
     interior_kernel::<DAMPED>(
-        k,
-        [cx, cy, ct],
-        [x0, x1, x2, x3, x4, x5],
-        [y0, y1, y2, y3, y4, y5],
-        [t0, t1, t2, t3, t4, t5],
-        [dtm, dti, dec],
+        st,
+        Rows::new(inp.ux, a, n, up, dn),
+        Rows::new(inp.uy, a, n, up, dn),
+        Rows::new(inp.th, a, n, up, dn),
+        [&inp.dtm[a..][..n], &inp.dti[a..][..n], &inp.decay[a..][..n]],
         &mut out.vx[la..][..n],
         &mut out.vy[la..][..n],
         &mut out.w[la..][..n],
@@ -187,11 +301,10 @@ pub fn interior_run<'a, const DAMPED: bool>(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn interior_kernel<const DAMPED: bool>(
-    k: &KernelConsts,
-    c: [&[f64]; 3],
-    x: [&[f64]; 6],
-    y: [&[f64]; 6],
-    t: [&[f64]; 6],
+    st: &Stencil,
+    x: Rows,
+    y: Rows,
+    t: Rows,
     coef: [&[f64]; 3],
     vx: &mut [f64],
     vy: &mut [f64],
@@ -201,31 +314,9 @@ fn interior_kernel<const DAMPED: bool>(
     ot: &mut [f64],
 ) {
     let n = vx.len();
-    let (cx, cy, ct) = (&c[0][..n], &c[1][..n], &c[2][..n]);
-    let (x0, x1, x2, x3, x4, x5) = (
-        &x[0][..n],
-        &x[1][..n],
-        &x[2][..n],
-        &x[3][..n],
-        &x[4][..n],
-        &x[5][..n],
-    );
-    let (y0, y1, y2, y3, y4, y5) = (
-        &y[0][..n],
-        &y[1][..n],
-        &y[2][..n],
-        &y[3][..n],
-        &y[4][..n],
-        &y[5][..n],
-    );
-    let (t0, t1, t2, t3, t4, t5) = (
-        &t[0][..n],
-        &t[1][..n],
-        &t[2][..n],
-        &t[3][..n],
-        &t[4][..n],
-        &t[5][..n],
-    );
+    let (xu, xm, xd) = (&x.up[..n + 1], &x.mid[..n + 2], &x.dn[..n + 1]);
+    let (yu, ym, yd) = (&y.up[..n + 1], &y.mid[..n + 2], &y.dn[..n + 1]);
+    let (tu, tm, td) = (&t.up[..n + 1], &t.mid[..n + 2], &t.dn[..n + 1]);
     let (dtm, dti, dec) = (&coef[0][..n], &coef[1][..n], &coef[2][..n]);
     let (vy, vw, ox, oy, ot) = (
         &mut vy[..n],
@@ -234,21 +325,20 @@ fn interior_kernel<const DAMPED: bool>(
         &mut oy[..n],
         &mut ot[..n],
     );
-    const ONES: [f64; 6] = [1.0; 6];
     for i in 0..n {
-        let (fx, fy, m) = node_forces(
-            k,
-            cx[i],
-            cy[i],
-            ct[i],
-            &[x0[i], x1[i], x2[i], x3[i], x4[i], x5[i]],
-            &[y0[i], y1[i], y2[i], y3[i], y4[i], y5[i]],
-            &[t0[i], t1[i], t2[i], t3[i], t4[i], t5[i]],
-            &ONES,
+        let c = [xm[i + 1], ym[i + 1], tm[i + 1]];
+        let (fx, fy, m) = st.forces(
+            c,
+            [xm[i + 2], ym[i + 2], tm[i + 2]],
+            [xu[i + 1], yu[i + 1], tu[i + 1]],
+            [xu[i], yu[i], tu[i]],
+            [xm[i], ym[i], tm[i]],
+            [xd[i], yd[i], td[i]],
+            [xd[i + 1], yd[i + 1], td[i + 1]],
         );
-        (vx[i], ox[i]) = advance::<DAMPED>(k, fx, vx[i], cx[i], dtm[i], dec[i]);
-        (vy[i], oy[i]) = advance::<DAMPED>(k, fy, vy[i], cy[i], dtm[i], dec[i]);
-        (vw[i], ot[i]) = advance::<DAMPED>(k, m, vw[i], ct[i], dti[i], dec[i]);
+        (vx[i], ox[i]) = st.advance::<DAMPED>(fx, vx[i], c[0], dtm[i], dec[i]);
+        (vy[i], oy[i]) = st.advance::<DAMPED>(fy, vy[i], c[1], dtm[i], dec[i]);
+        (vw[i], ot[i]) = st.advance::<DAMPED>(m, vw[i], c[2], dti[i], dec[i]);
     }
 }
 
@@ -257,7 +347,7 @@ fn interior_kernel<const DAMPED: bool>(
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 pub fn boundary_node<const DAMPED: bool>(
-    k: &KernelConsts,
+    st: &Stencil,
     inp: &Inputs,
     out: &mut RowOut,
     p: usize,
@@ -277,14 +367,14 @@ pub fn boundary_node<const DAMPED: bool>(
         nt[b] = inp.th[q];
         w[b] = ((mask >> b) & 1) as f64;
     }
-    let (fx, fy, m) = node_forces(k, inp.ux[p], inp.uy[p], inp.th[p], &nx, &ny, &nt, &w);
+    let (fx, fy, m) = node_forces(&st.k, inp.ux[p], inp.uy[p], inp.th[p], &nx, &ny, &nt, &w);
     let fy = fy + fy_extra;
     (out.vx[lp], out.ux[lp]) =
-        advance::<DAMPED>(k, fx, out.vx[lp], inp.ux[p], inp.dtm[p], inp.decay[p]);
+        st.advance::<DAMPED>(fx, out.vx[lp], inp.ux[p], inp.dtm[p], inp.decay[p]);
     (out.vy[lp], out.uy[lp]) =
-        advance::<DAMPED>(k, fy, out.vy[lp], inp.uy[p], inp.dtm[p], inp.decay[p]);
+        st.advance::<DAMPED>(fy, out.vy[lp], inp.uy[p], inp.dtm[p], inp.decay[p]);
     (out.w[lp], out.th[lp]) =
-        advance::<DAMPED>(k, m, out.w[lp], inp.th[p], inp.dti[p], inp.decay[p]);
+        st.advance::<DAMPED>(m, out.w[lp], inp.th[p], inp.dti[p], inp.decay[p]);
 }
 
 /// The forces and moment on node `p` from the current displacements (no damping); used by
@@ -302,4 +392,73 @@ pub fn forces_at(k: &KernelConsts, inp: &Inputs, p: usize, off: &[isize; 6]) -> 
         w[b] = ((inp.mask[p] >> b) & 1) as f64;
     }
     node_forces(k, inp.ux[p], inp.uy[p], inp.th[p], &nx, &ny, &nt, &w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The paired interior stencil equals the six-bond sum, on random states, to rounding.
+    #[test]
+    fn interior_stencil_equals_the_bond_sum() {
+        let k = KernelConsts {
+            kn: 77890.0,
+            ks: 0.2 * 77890.0,
+            hd: 0.04,
+            dt: 0.01,
+            zeta: 0.12,
+        };
+        let st = Stencil::new(&k);
+        let mut seed = 0x9e3779b97f4a7c15u64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..1000 {
+            let mut v = [[0.0; 3]; 7];
+            for n in v.iter_mut() {
+                *n = [1e-3 * rnd(), 1e-3 * rnd(), 2e-2 * rnd()];
+            }
+            let [c, e, ne, nw, w, sw, se] = v;
+            let nb = [e, ne, nw, w, sw, se];
+            let nx = nb.map(|q| q[0]);
+            let ny = nb.map(|q| q[1]);
+            let nt = nb.map(|q| q[2]);
+            let want = node_forces(&k, c[0], c[1], c[2], &nx, &ny, &nt, &[1.0; 6]);
+            let got = st.forces(c, e, ne, nw, w, sw, se);
+            // Scale: the largest single bond term, Kn·|u| ~ 1e2.
+            let scale = k.kn * 1e-3;
+            for (g, w) in [(got.0, want.0), (got.1, want.1), (got.2, want.2)] {
+                assert!((g - w).abs() <= 1e-13 * scale, "{g} vs {w}");
+            }
+        }
+    }
+
+    fn sgn(x: f64) -> f64 {
+        ((x > 0.0) as u8 as f64) - ((x < 0.0) as u8 as f64)
+    }
+
+    /// The three-way damping factor gives the same bits as `1 − ζ sgn(G) sgn(p)`.
+    #[test]
+    fn damping_factor_matches_the_product_of_signs() {
+        let k = KernelConsts {
+            kn: 1.0,
+            ks: 0.3,
+            hd: 0.5,
+            dt: 0.05,
+            zeta: 0.12,
+        };
+        let st = Stencil::new(&k);
+        let vals = [-2.0, -1e-300, -0.0, 0.0, 1e-300, 3.0];
+        for &g in &vals {
+            for &v in &vals {
+                for dtm in [0.0, 0.05] {
+                    let want = g * (1.0 - k.zeta * sgn(g) * sgn((0.5 * g).mul_add(dtm, v)));
+                    assert_eq!(st.damp(g, v, dtm).to_bits(), want.to_bits(), "{g} {v}");
+                }
+            }
+        }
+    }
 }

@@ -11,6 +11,7 @@
 //! so they never move; sponge nodes multiply their velocities by `exp(−γΔt)` each step; a
 //! periodic box refreshes its ghost rows and columns after every step.
 
+pub mod field;
 pub mod kernel;
 pub mod run;
 pub mod source;
@@ -18,7 +19,8 @@ pub mod source;
 use rayon::prelude::*;
 
 use crate::lattice::{EdgeCondition, Lattice, DIRECTIONS, FULL_MASK};
-use kernel::{boundary_node, interior_run, Inputs, KernelConsts, RowOut};
+use field::Field;
+use kernel::{boundary_node, interior_run, Inputs, KernelConsts, RowOut, Stencil};
 pub use source::{Source, SourceMode, Wavelet};
 
 /// Everything that defines a run, in model units. Built by the config layer after validation.
@@ -79,9 +81,9 @@ pub struct Simulation {
     consts: KernelConsts,
     mass: Vec<f64>,
     inertia: Vec<f64>,
-    dtm: Vec<f64>,
-    dti: Vec<f64>,
-    decay: Vec<f64>,
+    dtm: Field,
+    dti: Field,
+    decay: Field,
     runs: Vec<Run>,
     /// Per real row: range into `runs`.
     row_runs: Vec<(usize, usize)>,
@@ -89,15 +91,15 @@ pub struct Simulation {
     source: Option<Source>,
     pub damping_kernel: DampingKernel,
     // State.
-    pub ux: Vec<f64>,
-    pub uy: Vec<f64>,
-    pub th: Vec<f64>,
-    pub vx: Vec<f64>,
-    pub vy: Vec<f64>,
-    pub w: Vec<f64>,
-    nx: Vec<f64>,
-    ny: Vec<f64>,
-    nt: Vec<f64>,
+    pub ux: Field,
+    pub uy: Field,
+    pub th: Field,
+    pub vx: Field,
+    pub vy: Field,
+    pub w: Field,
+    nx: Field,
+    ny: Field,
+    nt: Field,
     /// Scratch for energy sampling (previous half-step velocities).
     prev_v: [Vec<f64>; 3],
     step: u64,
@@ -119,10 +121,11 @@ fn detect_simd() -> Simd {
         if std::env::var_os("MLSM_NO_SIMD").is_none() {
             if std::env::var_os("MLSM_NO_AVX512").is_none()
                 && std::is_x86_feature_detected!("avx512f")
+                && std::is_x86_feature_detected!("fma")
             {
                 return Simd::Avx512;
             }
-            if std::is_x86_feature_detected!("avx2") {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 return Simd::Avx2;
             }
         }
@@ -139,9 +142,9 @@ impl Simulation {
         let lat = spec.lattice;
         let total = lat.exists.len();
         let dt = spec.dt;
-        let mut dtm = vec![0.0; total];
-        let mut dti = vec![0.0; total];
-        let mut decay = vec![1.0; total];
+        let mut dtm = Field::filled(total, 0.0, 9);
+        let mut dti = Field::filled(total, 0.0, 10);
+        let mut decay = Field::filled(total, 1.0, 11);
         let fixed: Vec<usize> = if spec.edge == EdgeCondition::Fixed {
             lat.outer_boundary()
         } else {
@@ -223,15 +226,15 @@ impl Simulation {
             offsets,
             source: spec.source,
             damping_kernel: DampingKernel::Auto,
-            ux: vec![0.0; total],
-            uy: vec![0.0; total],
-            th: vec![0.0; total],
-            vx: vec![0.0; total],
-            vy: vec![0.0; total],
-            w: vec![0.0; total],
-            nx: vec![0.0; total],
-            ny: vec![0.0; total],
-            nt: vec![0.0; total],
+            ux: Field::filled(total, 0.0, 0),
+            uy: Field::filled(total, 0.0, 1),
+            th: Field::filled(total, 0.0, 2),
+            vx: Field::filled(total, 0.0, 3),
+            vy: Field::filled(total, 0.0, 4),
+            w: Field::filled(total, 0.0, 5),
+            nx: Field::filled(total, 0.0, 6),
+            ny: Field::filled(total, 0.0, 7),
+            nt: Field::filled(total, 0.0, 8),
             prev_v: [Vec::new(), Vec::new(), Vec::new()],
             step: 0,
             simd: detect_simd(),
@@ -365,7 +368,7 @@ impl Simulation {
             mask: &self.lattice.mask,
         };
         let ctx = SweepCtx {
-            k: self.consts,
+            stencil: Stencil::new(&self.consts),
             runs: &self.runs,
             row_runs: &self.row_runs,
             offsets: &self.offsets,
@@ -469,7 +472,7 @@ impl Simulation {
         let t = self.time();
         if self.prev_v[0].len() != self.vx.len() {
             // Allocated on first use, outside the time loop's steady state.
-            self.prev_v = [self.vx.clone(), self.vy.clone(), self.w.clone()];
+            self.prev_v = [self.vx.to_vec(), self.vy.to_vec(), self.w.to_vec()];
         }
         self.prev_v[0].copy_from_slice(&self.vx);
         self.prev_v[1].copy_from_slice(&self.vy);
@@ -518,7 +521,7 @@ impl Simulation {
 }
 
 struct SweepCtx<'a> {
-    k: KernelConsts,
+    stencil: Stencil,
     runs: &'a [Run],
     row_runs: &'a [(usize, usize)],
     offsets: &'a [[isize; 6]; 2],
@@ -539,7 +542,7 @@ impl SweepCtx<'_> {
             for run in &self.runs[r0..r1] {
                 if run.interior {
                     interior_run::<DAMPED>(
-                        &self.k,
+                        &self.stencil,
                         inp,
                         out,
                         run.start,
@@ -554,7 +557,7 @@ impl SweepCtx<'_> {
                         } else {
                             0.0
                         };
-                        boundary_node::<DAMPED>(&self.k, inp, out, p, p - base, off, extra);
+                        boundary_node::<DAMPED>(&self.stencil, inp, out, p, p - base, off, extra);
                     }
                 }
             }
@@ -562,7 +565,7 @@ impl SweepCtx<'_> {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     unsafe fn rows_avx2<const DAMPED: bool>(
         &self,
         inp: &Inputs,
@@ -574,7 +577,7 @@ impl SweepCtx<'_> {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     unsafe fn rows_avx512<const DAMPED: bool>(
         &self,
         inp: &Inputs,
