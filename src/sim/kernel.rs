@@ -114,6 +114,14 @@ fn node_forces(
     (-k.kn * a + k.ks * d, -k.kn * b - k.ks * c, -k.ks * hd * e)
 }
 
+/// `a·b + c` with one rounding. Every path uses it, so all instruction sets give the same bits
+/// (on an x86 CPU without FMA the baseline path calls the C library's correctly rounded
+/// software `fma`, which is slow but exact; see docs/performance.md).
+#[inline(always)]
+fn fma(a: f64, b: f64, c: f64) -> f64 {
+    a.mul_add(b, c)
+}
+
 /// Coefficients of the interior stencil, derived once from [`KernelConsts`].
 ///
 /// With all six bonds present, the bond sums of [`node_forces`] pair each bond with its
@@ -188,24 +196,28 @@ impl Stencil {
         let (dx1, dy1, dt1) = (ne[0] - sw[0], ne[1] - sw[1], ne[2] - sw[2]);
         let (sx2, sy2, st2) = (nw[0] + se[0], nw[1] + se[1], nw[2] + se[2]);
         let (dx2, dy2, dt2) = (nw[0] - se[0], nw[1] - se[1], nw[2] - se[2]);
-        let x0 = 2.0f64.mul_add(ux, -sx0);
-        let y0 = 2.0f64.mul_add(uy, -sy0);
-        let x12 = 4.0f64.mul_add(ux, -(sx1 + sx2));
-        let y12 = 4.0f64.mul_add(uy, -(sy1 + sy2));
-        let fx = (-self.kn).mul_add(
+        let x0 = fma(2.0, ux, -sx0);
+        let y0 = fma(2.0, uy, -sy0);
+        let x12 = fma(4.0, ux, -(sx1 + sx2));
+        let y12 = fma(4.0, uy, -(sy1 + sy2));
+        let fx = fma(
+            -self.kn,
             x0,
-            (-self.a1).mul_add(x12, self.b.mul_add(sy1 - sy2, self.khc * (dt1 + dt2))),
-        );
-        let fy = (-self.ks).mul_add(
-            y0,
-            (-self.a2).mul_add(
-                y12,
-                self.b
-                    .mul_add(sx1 - sx2, -self.kh * 0.5f64.mul_add(dt1 - dt2, dt0)),
+            fma(
+                -self.a1,
+                x12,
+                fma(self.b, sy1 - sy2, self.khc * (dt1 + dt2)),
             ),
         );
-        let rot = SQRT3_2.mul_add(dx1 + dx2, (-0.5f64).mul_add(dy1 - dy2, -dy0));
-        let m = (-self.kh).mul_add(rot, -self.khh * 6.0f64.mul_add(th, st0 + (st1 + st2)));
+        let dt012 = fma(0.5, dt1 - dt2, dt0);
+        let fy = fma(
+            -self.ks,
+            y0,
+            fma(-self.a2, y12, fma(self.b, sx1 - sx2, -self.kh * dt012)),
+        );
+        let rot = fma(SQRT3_2, dx1 + dx2, fma(-0.5, dy1 - dy2, -dy0));
+        let tsum = fma(6.0, th, st0 + (st1 + st2));
+        let m = fma(-self.kh, rot, -self.khh * tsum);
         (fx, fy, m)
     }
 
@@ -215,7 +227,7 @@ impl Stencil {
     /// zero. The same bits as the product of signs, with no sign function in the loop.
     #[inline(always)]
     fn damp(&self, g: f64, v: f64, dtm: f64) -> f64 {
-        let p = (0.5 * g).mul_add(dtm, v);
+        let p = fma(0.5 * g, dtm, v);
         let differ = ((g.to_bits() ^ p.to_bits()) as i64) < 0;
         let f = if differ {
             self.damp_more
@@ -237,8 +249,8 @@ impl Stencil {
         decay: f64,
     ) -> (f64, f64) {
         let g = if DAMPED { self.damp(g, v, dtm) } else { g };
-        let v = g.mul_add(dtm, v) * decay;
-        (v, v.mul_add(self.dt, u))
+        let v = fma(g, dtm, v) * decay;
+        (v, fma(v, self.dt, u))
     }
 }
 

@@ -285,7 +285,12 @@ impl Simulation {
     pub fn force_simd(&mut self, name: &str) {
         self.simd = match name {
             #[cfg(target_arch = "x86_64")]
-            "avx2" if std::is_x86_feature_detected!("avx2") => Simd::Avx2,
+            "avx2"
+                if std::is_x86_feature_detected!("avx2")
+                    && std::is_x86_feature_detected!("fma") =>
+            {
+                Simd::Avx2
+            }
             #[cfg(target_arch = "x86_64")]
             "avx512f" if std::is_x86_feature_detected!("avx512f") => Simd::Avx512,
             _ => Simd::Baseline,
