@@ -75,6 +75,28 @@ pub struct EnergySample {
     pub shadow: f64,
 }
 
+/// Partial sums of one energy pass (see [`Simulation::energy_sums`]).
+#[derive(Debug, Clone, Copy, Default)]
+struct EnergySums {
+    potential: f64,
+    cross: f64,
+    kinetic_translation: f64,
+    kinetic_rotation: f64,
+    half_step: f64,
+}
+
+impl EnergySums {
+    fn add(self, o: &EnergySums) -> EnergySums {
+        EnergySums {
+            potential: self.potential + o.potential,
+            cross: self.cross + o.cross,
+            kinetic_translation: self.kinetic_translation + o.kinetic_translation,
+            kinetic_rotation: self.kinetic_rotation + o.kinetic_rotation,
+            half_step: self.half_step + o.half_step,
+        }
+    }
+}
+
 /// A running simulation.
 pub struct Simulation {
     pub lattice: Lattice,
@@ -435,12 +457,16 @@ impl Simulation {
 
     /// Strain energy ½ Σ (Kn u_n² + Ks u_s²) of the current displacements (kN·mm).
     pub fn potential_energy(&self) -> f64 {
-        self.bond_bilinear(&self.ux, &self.uy, &self.th, &self.ux, &self.uy, &self.th)
+        let (ux, uy, th) = (&self.ux[..], &self.uy[..], &self.th[..]);
+        self.energy_sums(ux, uy, th, ux, uy, th, None).potential
     }
 
-    /// Σ over bonds of ½ (Kn u_n(a) u_n(b) + Ks u_s(a) u_s(b)) for two displacement states.
+    /// One pass over the nodes: Σ over bonds of ½ Kn u_n(a)² + ½ Ks u_s(a)², the same with
+    /// the two states a and b (the leapfrog invariant's cross term) and, given the previous
+    /// half-step velocities, the kinetic sums. Nodes are cut into fixed chunks summed in
+    /// parallel and then in chunk order, so the sums do not depend on the thread count.
     #[allow(clippy::too_many_arguments)]
-    fn bond_bilinear(
+    fn energy_sums(
         &self,
         ax: &[f64],
         ay: &[f64],
@@ -448,7 +474,9 @@ impl Simulation {
         bx: &[f64],
         by: &[f64],
         bt: &[f64],
-    ) -> f64 {
+        prev_v: Option<&[Vec<f64>; 3]>,
+    ) -> EnergySums {
+        const CHUNK: usize = 2048;
         let lat = &self.lattice;
         let (kn, ks, hd) = (self.consts.kn, self.consts.ks, self.consts.hd);
         let strain = |x: &[f64], y: &[f64], t: &[f64], p: usize, q: usize, b: usize| {
@@ -456,19 +484,40 @@ impl Simulation {
             let (dx, dy) = (x[p] - x[q], y[p] - y[q]);
             (dx * nx + dy * ny, -dx * ny + dy * nx + hd * (t[p] + t[q]))
         };
-        let mut e = 0.0;
-        for &p in &lat.nodes {
-            for b in 0..3 {
-                if lat.mask[p] & (1 << b) == 0 {
-                    continue;
+        let parts: Vec<EnergySums> = lat
+            .nodes
+            .par_chunks(CHUNK)
+            .map(|nodes| {
+                let mut e = EnergySums::default();
+                for &p in nodes {
+                    let off = &self.offsets[lat.row_shifted(lat.coords(p).1) as usize];
+                    for b in 0..3 {
+                        if lat.mask[p] & (1 << b) == 0 {
+                            continue;
+                        }
+                        let q = (p as isize + off[b]) as usize;
+                        let (una, usa) = strain(ax, ay, at, p, q, b);
+                        let (unb, usb) = strain(bx, by, bt, p, q, b);
+                        e.potential += 0.5 * (kn * una * una + ks * usa * usa);
+                        e.cross += 0.5 * (kn * una * unb + ks * usa * usb);
+                    }
+                    if let Some(prev) = prev_v {
+                        let (m, i) = (self.mass[p], self.inertia[p]);
+                        let (vx, vy, w) = (self.vx[p], self.vy[p], self.w[p]);
+                        let sx = 0.5 * (prev[0][p] + vx);
+                        let sy = 0.5 * (prev[1][p] + vy);
+                        let sw = 0.5 * (prev[2][p] + w);
+                        e.kinetic_translation += 0.5 * m * (sx * sx + sy * sy);
+                        e.kinetic_rotation += 0.5 * i * sw * sw;
+                        e.half_step += 0.5 * (m * (vx * vx + vy * vy) + i * w * w);
+                    }
                 }
-                let q = lat.neighbour(p, b);
-                let (una, usa) = strain(ax, ay, at, p, q, b);
-                let (unb, usb) = strain(bx, by, bt, p, q, b);
-                e += 0.5 * (kn * una * unb + ks * usa * usb);
-            }
-        }
-        e
+                e
+            })
+            .collect();
+        parts
+            .iter()
+            .fold(EnergySums::default(), |acc, e| acc.add(e))
     }
 
     /// Advance one step and return the energies at the time *before* the step, with kinetic
@@ -484,26 +533,23 @@ impl Simulation {
         self.prev_v[2].copy_from_slice(&self.w);
         self.step();
         // After the swap, (nx, ny, nt) hold u_n and (ux, uy, th) hold u_{n+1}.
-        let potential =
-            self.bond_bilinear(&self.nx, &self.ny, &self.nt, &self.nx, &self.ny, &self.nt);
-        let cross = self.bond_bilinear(&self.nx, &self.ny, &self.nt, &self.ux, &self.uy, &self.th);
-        let (mut kt, mut kr, mut half) = (0.0, 0.0, 0.0);
-        for &p in &self.lattice.nodes {
-            let (m, i) = (self.mass[p], self.inertia[p]);
-            let vx = 0.5 * (self.prev_v[0][p] + self.vx[p]);
-            let vy = 0.5 * (self.prev_v[1][p] + self.vy[p]);
-            let w = 0.5 * (self.prev_v[2][p] + self.w[p]);
-            kt += 0.5 * m * (vx * vx + vy * vy);
-            kr += 0.5 * i * w * w;
-            half += 0.5 * (m * (self.vx[p].powi(2) + self.vy[p].powi(2)) + i * self.w[p].powi(2));
-        }
+        let e = self.energy_sums(
+            &self.nx,
+            &self.ny,
+            &self.nt,
+            &self.ux,
+            &self.uy,
+            &self.th,
+            Some(&self.prev_v),
+        );
+        let (kt, kr) = (e.kinetic_translation, e.kinetic_rotation);
         EnergySample {
             t,
             kinetic_translation: kt,
             kinetic_rotation: kr,
-            potential,
-            total: kt + kr + potential,
-            shadow: half + cross,
+            potential: e.potential,
+            total: kt + kr + e.potential,
+            shadow: e.half_step + e.cross,
         }
     }
 
