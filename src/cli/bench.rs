@@ -56,6 +56,18 @@ pub fn run(a: BenchArgs) -> Result<()> {
             .build()?;
         let (best, nodes, simd) = pool.install(|| {
             let mut sim = Simulation::new(setup.model());
+            // Every node in motion, as in a run once the wave has spread and as in the C
+            // reference kernel: a field of zeros would be faster than any real run.
+            sim.set_state(|x, y| {
+                (
+                    [0.0; 3],
+                    [
+                        1e-3 * hash01(x, y, 1),
+                        1e-3 * hash01(x, y, 2),
+                        1e-2 * hash01(x, y, 3),
+                    ],
+                )
+            });
             for _ in 0..20 {
                 sim.step();
             }
@@ -90,6 +102,16 @@ pub fn run(a: BenchArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// A reproducible value in [−½, ½) from a position and a salt (splitmix64 of the bits).
+fn hash01(x: f64, y: f64, salt: u64) -> f64 {
+    let mut z =
+        x.to_bits() ^ y.to_bits().rotate_left(32) ^ salt.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    (z >> 11) as f64 / (1u64 << 53) as f64 - 0.5
 }
 
 /// The main copper deck's base configuration (the paper model, the buried ray, the phase

@@ -488,6 +488,8 @@ impl Simulation {
             .nodes
             .par_chunks(CHUNK)
             .map(|nodes| {
+                // Squares of the front's tiny tail would be subnormal (see FlushToZero).
+                let _ftz = FlushToZero::new();
                 let mut e = EnergySums::default();
                 for &p in nodes {
                     let off = &self.offsets[lat.row_shifted(lat.coords(p).1) as usize];
@@ -640,6 +642,7 @@ impl SweepCtx<'_> {
     }
 
     fn rows<const DAMPED: bool>(&self, inp: &Inputs, out: &mut RowOut, j0: usize, j1: usize) {
+        let _ftz = FlushToZero::new();
         match self.simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: Simd::Avx2 is only chosen after runtime detection of AVX2.
@@ -648,6 +651,54 @@ impl SweepCtx<'_> {
             // SAFETY: Simd::Avx512 is only chosen after runtime detection of AVX-512F.
             Simd::Avx512 => unsafe { self.rows_avx512::<DAMPED>(inp, out, j0, j1) },
             Simd::Baseline => self.rows_body::<DAMPED>(inp, out, j0, j1),
+        }
+    }
+}
+
+/// Subnormal numbers flushed to zero (inputs and results) while this guard lives, on this
+/// thread; the previous mode is restored on drop.
+///
+/// A wave front in an explicit lattice drags a tail that falls off super-exponentially ahead
+/// of it, one node per step, so every run passes through a band of subnormal values
+/// (|u| < 2.2e-308 mm), and on x86 every operation on them is a slow microcode assist. Flushed,
+/// they become exact zeros, physically the same field. The x86 control register (MXCSR)
+/// governs scalar and vector code alike, so every instruction-set path flushes identically.
+struct FlushToZero {
+    #[cfg(target_arch = "x86_64")]
+    saved: u32,
+}
+
+impl FlushToZero {
+    /// MXCSR bits FTZ (15) and DAZ (6).
+    #[cfg(target_arch = "x86_64")]
+    const BITS: u32 = (1 << 15) | (1 << 6);
+
+    #[inline(always)]
+    fn new() -> FlushToZero {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut saved: u32 = 0;
+            // SAFETY: stmxcsr/ldmxcsr read and write the calling thread's SSE control word
+            // through a valid pointer; FTZ and DAZ only change how subnormals are rounded.
+            unsafe {
+                std::arch::asm!("stmxcsr [{}]", in(reg) &mut saved, options(nostack));
+                let on = saved | Self::BITS;
+                std::arch::asm!("ldmxcsr [{}]", in(reg) &on, options(nostack, readonly));
+            }
+            FlushToZero { saved }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        FlushToZero {}
+    }
+}
+
+impl Drop for FlushToZero {
+    #[inline(always)]
+    fn drop(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: restores the control word saved in `new` on the same thread.
+        unsafe {
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &self.saved, options(nostack, readonly));
         }
     }
 }
