@@ -1,6 +1,7 @@
 //! `mlsm analyze OUT_DIR`: the analysis of an earlier run, from its `config.toml` and
 //! `traces.csv`, written as `picks.csv`, `velocities.csv`, `ratios.csv`, `analysis.json` and
-//! `spectra.csv` (the same files `mlsm run` writes when the config has an `[analysis]` table).
+//! `spectra.csv` (the same files `mlsm run` writes when the config has an `[analysis]` table);
+//! with `--plot` also the run's figures (`mlsm plot`) drawn with these results.
 
 use std::path::{Path, PathBuf};
 
@@ -32,6 +33,10 @@ pub struct AnalyzeArgs {
     /// No summary line on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Also draw the run's figures with these results (as `mlsm plot` does), into the
+    /// results' directory.
+    #[arg(long)]
+    pub plot: bool,
 }
 
 pub fn run(a: AnalyzeArgs) -> Result<()> {
@@ -80,6 +85,15 @@ pub fn run(a: AnalyzeArgs) -> Result<()> {
     }
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     write_analysis_files(&out, &traces, &an, &settings, a.spectra_fmax_mhz)?;
+    if a.plot {
+        let dirs = super::plot::PlotDirs {
+            run: &a.dir,
+            analysis: &out,
+            out: &out,
+        };
+        let written = super::plot::plot_run(&dirs, Default::default(), a.quiet)?;
+        super::plot::report(&written, &out, a.quiet);
+    }
     if !a.quiet {
         let v = |f: &crate::analysis::FitOutcome| {
             f.velocity()

@@ -10,6 +10,7 @@ mod bloch;
 mod calibrate;
 mod dakota;
 mod dispersion;
+mod plot;
 mod reproduce;
 mod run;
 mod theory;
@@ -52,6 +53,8 @@ enum Command {
     /// Re-run the analysis of an earlier run (OUT_DIR/config.toml + traces.csv): picks,
     /// velocities, ratios, analysis.json and spectra.csv.
     Analyze(analyze::AnalyzeArgs),
+    /// Pictures of an earlier run (OUT_DIR): record section, spectra, snapshots, energy (PNG).
+    Plot(plot::PlotArgs),
     /// Closed-form theory curves as CSV: mcst, ratio-vs-xi, poisson-vs-ratio, rayleigh.
     Theory(theory::TheoryArgs),
     /// The Sec. 5 dispersion study: one run per Ricker frequency, P and S phase velocities,
@@ -179,6 +182,7 @@ pub fn main() -> i32 {
         Command::Dakota(a) => dakota::run(a),
         Command::Calibrate(a) => calibrate::run(a),
         Command::Analyze(a) => analyze::run(a),
+        Command::Plot(a) => plot::run(a),
         Command::Theory(a) => theory::run(a),
         Command::Dispersion(a) => dispersion::run(a),
         Command::Reproduce(a) => reproduce::run(a),

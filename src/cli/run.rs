@@ -1,4 +1,4 @@
-//! `mlsm run`: one simulation → files in `--out`.
+//! `mlsm run`: one simulation → files in `--out`; with `--plot` also its figures (`mlsm plot`).
 
 use std::path::{Path, PathBuf};
 
@@ -26,6 +26,9 @@ pub struct RunArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Also draw the run's figures (as `mlsm plot OUT_DIR` does) at the end.
+    #[arg(long)]
+    pub plot: bool,
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
@@ -66,6 +69,15 @@ pub fn run(a: RunArgs) -> Result<()> {
             Err(e) if !a.quiet => eprintln!("note: no phase.json: {e}"),
             Err(_) => {}
         }
+    }
+    if a.plot {
+        let dirs = super::plot::PlotDirs {
+            run: &a.out,
+            analysis: &a.out,
+            out: &a.out,
+        };
+        let written = super::plot::plot_run(&dirs, Default::default(), a.quiet)?;
+        super::plot::report(&written, &a.out, a.quiet);
     }
     if !a.quiet {
         eprintln!(

@@ -44,6 +44,35 @@ pub(crate) fn diverging(v: f64, limit: f64) -> Rgb {
     Rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
 }
 
+/// The colour limit of the snapshot figures (Fig. 9, Fig. 13 and `mlsm plot`): the 99th
+/// percentile of |value| over the nodes farther than `exclude_mm` from `centre`, pooled over
+/// all `fields` (each given at the nodes `x`, `y`), so that the prescribed source node and the
+/// surface wave close to it do not wash out the body waves; 1e-6 when that percentile is 0
+/// (an all-zero field still gets a valid scale).
+pub fn robust_colour_limit(
+    x: &[f64],
+    y: &[f64],
+    fields: &[&[f64]],
+    centre: (f64, f64),
+    exclude_mm: f64,
+) -> f64 {
+    let mut vals = Vec::new();
+    for f in fields {
+        for ((px, py), v) in x.iter().zip(y).zip(f.iter()) {
+            if (px - centre.0).hypot(py - centre.1) > exclude_mm {
+                vals.push(v.abs());
+            }
+        }
+    }
+    vals.sort_by(f64::total_cmp);
+    let lim = vals.get(vals.len() * 99 / 100).copied().unwrap_or(0.0);
+    if lim > 0.0 {
+        lim
+    } else {
+        1e-6
+    }
+}
+
 /// Finite nodes with a bucket grid for nearest-node queries.
 pub(crate) struct NodeIndex {
     xs: Vec<f64>,

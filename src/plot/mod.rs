@@ -1,5 +1,6 @@
-//! Figures for the paper reproduction: line plots and lattice field images, rendered to PNG
-//! bytes and SVG text with the plotters crate. Pure: a [`Figure`] in, bytes/strings out; the
+//! Figures for the paper reproduction and for any run ([`run`]: record section, spectra,
+//! snapshots, energy): line plots and lattice field images, rendered to PNG bytes and SVG text
+//! with the plotters crate. Pure: a [`Figure`] in, bytes/strings out; the
 //! caller writes the files (atomically) and the data file beside each figure
 //! ([`Figure::data_csv`] gives exactly the plotted data).
 //!
@@ -10,7 +11,8 @@
 //!   fixed or automatic ranges (data and reference lines padded by 5 % of the span; in log10
 //!   space on log axes), named [`Series`] with solid/dashed/dotted lines and
 //!   circle/square/triangle markers in the fixed [`PALETTE`], vertical/horizontal [`RefLine`]s,
-//!   a legend box placed in the inside corner that covers the fewest curve points. Linear ticks
+//!   a legend box placed in the inside corner that covers the fewest curve points (or a fixed
+//!   corner, or outside the frame on the right, which narrows the frame to make room). Linear ticks
 //!   are {1, 2, 5}·10^k multiples; log ticks are decades labelled 10ⁿ (1–2–5 multiples on narrow
 //!   ranges) with minor ticks at 2…9. Non-finite points are skipped (the line breaks there);
 //!   data beyond a fixed range is clipped at the frame.
@@ -43,6 +45,7 @@ mod font;
 mod model;
 mod prepare;
 mod render;
+pub mod run;
 mod text;
 mod ticks;
 
@@ -50,6 +53,7 @@ mod ticks;
 mod tests;
 
 pub use error::PlotError;
+pub use field::robust_colour_limit;
 pub use model::{
     Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker, Orientation, Panel,
     RefLine, Rgb, Scale, Series, PALETTE,

@@ -227,6 +227,9 @@ pub enum LegendPosition {
     LowerLeft,
     /// Lower right inside corner.
     LowerRight,
+    /// Outside the frame, right of it and aligned with its top; the frame narrows to make room
+    /// (for plots whose every corner carries data, e.g. a record section).
+    OutsideRight,
     /// No legend.
     Hidden,
 }

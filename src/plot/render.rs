@@ -58,6 +58,8 @@ const LABEL: f64 = 18.0;
 const TICK: f64 = 16.0;
 const LEGEND: f64 = 15.0;
 const NOTE: f64 = 13.0;
+/// Gap between the frame and an outside legend (px at scale 1).
+const LEGEND_GAP: f64 = 12.0;
 
 const BLACK: RGBColor = RGBColor(0, 0, 0);
 const GRID_MAJOR: RGBColor = RGBColor(0xd4, 0xd4, 0xd4);
@@ -570,7 +572,13 @@ impl<DB: DrawingBackend> Ctx<'_, DB> {
         let yt = self.choose_y_ticks(ylen, &|n| axis_ticks(&p.y, n));
         let wy = self.max_label_w(&yt);
         let left = cell.x0 + pad + lh + self.sz(8.0) + wy + self.sz(4.0) + tl;
-        let right = cell.x1 - pad - self.sz(12.0);
+        let mut right = cell.x1 - pad - self.sz(12.0);
+        if p.legend == LegendPosition::OutsideRight {
+            let (bw, _) = self.legend_box(&p.series);
+            if bw > 0 {
+                right = cell.x1 - pad - bw - self.sz(LEGEND_GAP);
+            }
+        }
         let xlen = (right - left).max(8);
         let xt = self.choose_x_ticks(xlen, &|n| axis_ticks(&p.x, n));
         let plot = PxRect {
@@ -729,6 +737,26 @@ impl<DB: DrawingBackend> Ctx<'_, DB> {
         Ok(())
     }
 
+    /// Width and height (px) of the legend box of `series` (0 × 0 when no series is named).
+    fn legend_box(&self, series: &[PSeries]) -> (i32, i32) {
+        let entries: Vec<&PSeries> = series.iter().filter(|s| !s.name.is_empty()).collect();
+        if entries.is_empty() {
+            return (0, 0);
+        }
+        let size = self.s * LEGEND;
+        let pad = self.sz(7.0);
+        let row = (size * 1.35).round() as i32;
+        let tw = entries
+            .iter()
+            .map(|s| self.text_w(&s.name, size))
+            .max()
+            .unwrap_or(0);
+        (
+            pad + self.sz(34.0) + self.sz(7.0) + tw + pad,
+            entries.len() as i32 * row + pad,
+        )
+    }
+
     fn legend(
         &self,
         series: &[PSeries],
@@ -744,19 +772,14 @@ impl<DB: DrawingBackend> Ctx<'_, DB> {
         let pad = self.sz(7.0);
         let glyph = self.sz(34.0);
         let row = (size * 1.35).round() as i32;
-        let tw = entries
-            .iter()
-            .map(|s| self.text_w(&s.name, size))
-            .max()
-            .unwrap_or(0);
-        let bw = pad + glyph + self.sz(7.0) + tw + pad;
-        let bh = entries.len() as i32 * row + pad;
+        let (bw, bh) = self.legend_box(series);
         let inset = self.sz(8.0);
         let corner = |p: LegendPosition| -> (i32, i32) {
             match p {
                 LegendPosition::UpperLeft => (plot.x0 + inset, plot.y0 + inset),
                 LegendPosition::LowerLeft => (plot.x0 + inset, plot.y1 - inset - bh),
                 LegendPosition::LowerRight => (plot.x1 - inset - bw, plot.y1 - inset - bh),
+                LegendPosition::OutsideRight => (plot.x1 + self.sz(LEGEND_GAP), plot.y0),
                 _ => (plot.x1 - inset - bw, plot.y0 + inset),
             }
         };

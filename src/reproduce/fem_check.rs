@@ -47,7 +47,8 @@ use crate::fem::{
     execute_fem, standing_wave_convergence, Continuum, ConvergenceRow, FemModel, Material, WaveMode,
 };
 use crate::plot::{
-    Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker, RefLine, Series,
+    robust_colour_limit, Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker,
+    RefLine, Series,
 };
 use crate::sim::run::{execute, RunOutput};
 use crate::theory::{
@@ -186,27 +187,15 @@ fn field_panel(
 
 /// Colour limit shared by panels: the 99th percentile of |u_y| over the nodes at least 1.5 mm
 /// from the source (the prescribed source node and the surface wave near it would otherwise
-/// wash out the body waves).
+/// wash out the body waves), [`crate::plot::robust_colour_limit`].
 fn colour_limit(setup: &Setup, outs: &[&RunOutput]) -> f64 {
     let lat = &setup.lattice;
-    let mut vals = Vec::new();
-    for o in outs {
-        if let Some(s) = o.snapshots.first() {
-            for (k, &p) in lat.nodes.iter().enumerate() {
-                let (x, y) = lat.position(p);
-                if x.hypot(y) > 1.5 {
-                    vals.push(s.uy[k].abs());
-                }
-            }
-        }
-    }
-    vals.sort_by(f64::total_cmp);
-    let lim = vals.get(vals.len() * 99 / 100).copied().unwrap_or(0.0);
-    if lim > 0.0 {
-        lim
-    } else {
-        1e-6
-    }
+    let (x, y): (Vec<f64>, Vec<f64>) = lat.nodes.iter().map(|&p| lat.position(p)).unzip();
+    let fields: Vec<&[f64]> = outs
+        .iter()
+        .filter_map(|o| o.snapshots.first().map(|s| s.uy.as_slice()))
+        .collect();
+    robust_colour_limit(&x, &y, &fields, (0.0, 0.0), 1.5)
 }
 
 /// 2-D Poisson's ratio ν = 1 − 2/(c_P/c_S)² (Eq. 75), with rounding noise about 0 removed.
