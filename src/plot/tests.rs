@@ -65,7 +65,7 @@ fn svg_texts(svg: &str) -> Vec<(f64, f64, String, String)> {
 
 /// Every text element of the SVG lies inside the canvas, judged from the font's advance
 /// widths at the written font size (the same metrics a viewer with DejaVu Sans uses).
-fn assert_text_inside(svg: &str, width: f64, height: f64) {
+pub(crate) fn assert_text_inside(svg: &str, width: f64, height: f64) {
     for part in svg.split("<text ").skip(1) {
         let head = part.split('>').next().unwrap_or("");
         let attr = |name: &str| -> Option<String> {

@@ -279,4 +279,24 @@ fn a_record_section_renders_without_clipped_text() {
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let svg = render_svg(&fig, LINE_SIZE.0, LINE_SIZE.1).unwrap();
     assert!(svg.contains("P picks") && svg.contains("Distance from the source (mm)"));
+    crate::plot::tests::assert_text_inside(&svg, LINE_SIZE.0 as f64, LINE_SIZE.1 as f64);
+    // The outside legend stands right of the frame: no legend text starts inside it.
+    let frame_right = svg
+        .split("<rect ")
+        .skip(1)
+        .find(|p| p.contains("fill=\"none\" stroke=\"#000000\""))
+        .and_then(|p| {
+            let num = |k: &str| -> Option<f64> {
+                let i = p.find(&format!("{k}=\""))? + k.len() + 2;
+                p[i..].split('"').next()?.parse().ok()
+            };
+            Some(num("x")? + num("width")?)
+        })
+        .expect("a frame");
+    let legend_x = svg
+        .split("<text ")
+        .find(|p| p.contains(">\nP picks\n"))
+        .and_then(|p| p.split("x=\"").nth(1)?.split('"').next()?.parse::<f64>().ok())
+        .expect("the legend entry");
+    assert!(legend_x > frame_right, "{legend_x} inside the frame ending at {frame_right}");
 }
