@@ -219,7 +219,11 @@ fn run_plot_with_analysis_and_snapshots_draws_everything_and_plot_redraws_it_ide
     // Spectra: one palette colour per receiver (7), the source frequency marked.
     let sp = check_line_figure(&run.join("spectra.png"));
     for c in [BLUE, ORANGE, GREEN, RED] {
-        assert!(sp.count(c) > 200, "spectra colour {c:?}: {} px", sp.count(c));
+        assert!(
+            sp.count(c) > 200,
+            "spectra colour {c:?}: {} px",
+            sp.count(c)
+        );
     }
 
     // Snapshots: 1200 px wide, the half disc (20 × 10 mm) at equal scale; the field raster
@@ -227,7 +231,11 @@ fn run_plot_with_analysis_and_snapshots_draws_everything_and_plot_redraws_it_ide
     for name in ["snapshot_00_t1.997us.png", "snapshot_01_t3.995us.png"] {
         let p = load_png(&run.join(name));
         assert_eq!(p.width, 1200, "{name}");
-        assert!((500..=800).contains(&p.height), "{name}: height {}", p.height);
+        assert!(
+            (500..=800).contains(&p.height),
+            "{name}: height {}",
+            p.height
+        );
         assert!(
             (10_000..400_000).contains(&p.bytes),
             "{name}: {} bytes",
@@ -270,7 +278,10 @@ fn run_plot_with_analysis_and_snapshots_draws_everything_and_plot_redraws_it_ide
         .unwrap();
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let t = svg_texts(&ux.join("record_section.svg"));
-    assert!(has(&t, &format!("Record section, u_x — {CAPTION}")), "{t:?}");
+    assert!(
+        has(&t, &format!("Record section, u_x — {CAPTION}")),
+        "{t:?}"
+    );
     assert!(has(&t, "one scale: 0.45 mm of distance ="), "{t:?}");
 }
 
@@ -298,10 +309,7 @@ fn analyze_plot_draws_with_the_new_results() {
             "spectra.png"
         ]
     );
-    assert!(has(
-        &svg_texts(&res.join("record_section.svg")),
-        "P picks"
-    ));
+    assert!(has(&svg_texts(&res.join("record_section.svg")), "P picks"));
     check_line_figure(&res.join("spectra.png"));
     // Nothing was written into the run directory.
     assert!(pngs(&run).is_empty());
@@ -379,7 +387,9 @@ fn bad_input_exits_2_and_names_the_file() {
     let d = copy_run(&run, &tmp.path().join("bad-snapshot"));
     let vtu = d.join("snapshot_00_t1.997us.vtu");
     let t = std::fs::read_to_string(&vtu).unwrap();
-    let cut = t.find("<DataArray type=\"Float64\" Name=\"uy_mm\"").unwrap();
+    let cut = t
+        .find("<DataArray type=\"Float64\" Name=\"uy_mm\"")
+        .unwrap();
     let body_start = cut + t[cut..].find('\n').unwrap() + 1;
     let second = body_start + t[body_start..].find('\n').unwrap() + 1;
     std::fs::write(&vtu, format!("{}{}", &t[..body_start], &t[second..])).unwrap();
@@ -397,4 +407,25 @@ fn bad_input_exits_2_and_names_the_file() {
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("uz"));
+}
+
+#[test]
+fn the_readme_picture_is_what_its_command_draws() {
+    // README: `mlsm run --preset quick --set 'analysis={}' --out quick --plot`, whose
+    // quick/record_section.png is committed as assets/quick_record_section.png.
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("quick");
+    quick_run(&run, &["--set", "analysis={}", "--plot"]);
+    let readme =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("README.md")).unwrap();
+    assert!(readme.contains("mlsm run --preset quick --set 'analysis={}' --out quick --plot"));
+    assert!(readme.contains("(assets/quick_record_section.png)"));
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/quick_record_section.png");
+    assert!(
+        std::fs::read(run.join("record_section.png")).unwrap() == std::fs::read(&committed).unwrap(),
+        "assets/quick_record_section.png is not what the README's command draws now; regenerate it: \
+         mlsm run --preset quick --set 'analysis={{}}' --out quick --plot && \
+         cp quick/record_section.png assets/quick_record_section.png"
+    );
+    check_line_figure(&committed);
 }

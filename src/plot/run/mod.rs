@@ -348,6 +348,16 @@ pub fn record_section(
         }
     }
     let (d0, d1) = minmax(&distances);
+    // The frame holds every drawn excursion and at least half a spacing around the receivers.
+    let drawn: Vec<f64> = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .collect();
+    let (y0, y1) = minmax(&drawn);
+    let y_range = (
+        (d0 - 0.5 * spacing).min(y0 - 0.05 * spacing),
+        (d1 + 0.5 * spacing).max(y1 + 0.05 * spacing),
+    );
     let (t0, t1) = minmax(times);
     let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
     let scale_note = match norm {
@@ -373,7 +383,7 @@ pub fn record_section(
     let panel = LinePlot::new(
         format!("{scale_note}{clip_note}{picks_note}"),
         Axis::linear("Time (µs)").range(t0, t1),
-        Axis::linear("Distance from the source (mm)").range(d0 - spacing, d1 + spacing),
+        Axis::linear("Distance from the source (mm)").range(y_range.0, y_range.1),
     )
     .legend(LegendPosition::OutsideRight);
     let panel = series.into_iter().fold(panel, |p, s| p.series(s));

@@ -110,7 +110,10 @@ fn record_section_per_trace_puts_each_peak_at_the_half_height() {
         let top = s.points.iter().map(|p| p.1 - r).fold(f64::MIN, f64::max);
         assert!((top - TRACE_HALF_HEIGHT).abs() < 1e-12, "{top}");
     }
-    assert_eq!(p.y.range, Some((-1.0, 3.0)));
+    // Half a spacing below the lowest receiver; above, the top trace's peak + 0.05 spacing.
+    let (lo, hi) = p.y.range.unwrap_or((0.0, 0.0));
+    assert_eq!(lo, -0.5);
+    assert!((hi - 2.5).abs() < 1e-12, "{hi}");
     assert_eq!(p.x.range, Some((0.0, 3.0)));
     assert!(p.title.contains("no analysis"), "{}", p.title);
 }
@@ -296,7 +299,17 @@ fn a_record_section_renders_without_clipped_text() {
     let legend_x = svg
         .split("<text ")
         .find(|p| p.contains(">\nP picks\n"))
-        .and_then(|p| p.split("x=\"").nth(1)?.split('"').next()?.parse::<f64>().ok())
+        .and_then(|p| {
+            p.split("x=\"")
+                .nth(1)?
+                .split('"')
+                .next()?
+                .parse::<f64>()
+                .ok()
+        })
         .expect("the legend entry");
-    assert!(legend_x > frame_right, "{legend_x} inside the frame ending at {frame_right}");
+    assert!(
+        legend_x > frame_right,
+        "{legend_x} inside the frame ending at {frame_right}"
+    );
 }
