@@ -27,6 +27,18 @@ fn quick_run(dir: &Path, extra: &[&str]) {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
 }
 
+/// `mlsm plot RUN --out OUT` with extra arguments.
+fn plot_into(run: &Path, out: &Path, extra: &[&str]) -> Output {
+    mlsm()
+        .arg("plot")
+        .arg(run)
+        .arg("--out")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
 const ANALYSIS: [&str; 2] = ["--set", "analysis={}"];
 const SNAPSHOTS: [&str; 2] = ["--set", "output.snapshots=[2.0,4.0]"];
 
@@ -138,7 +150,7 @@ fn plot_of_a_run_without_analysis_or_snapshots() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
     quick_run(&run, &[]);
-    let o = mlsm().arg("plot").arg(&run).output().unwrap();
+    let o = plot_into(&run, &run, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stderr(&o).contains("no spectra.png"), "{}", stderr(&o));
     assert_eq!(
@@ -251,13 +263,7 @@ fn run_plot_with_analysis_and_snapshots_draws_everything_and_plot_redraws_it_ide
 
     // `mlsm plot` on the same directory writes the same bytes.
     let again = tmp.path().join("again");
-    let o = mlsm()
-        .arg("plot")
-        .arg(&run)
-        .arg("--out")
-        .arg(&again)
-        .output()
-        .unwrap();
+    let o = plot_into(&run, &again, &[]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert_eq!(pngs(&again), figs);
     for f in &figs {
@@ -269,13 +275,11 @@ fn run_plot_with_analysis_and_snapshots_draws_everything_and_plot_redraws_it_ide
 
     // Another component on one common scale.
     let ux = tmp.path().join("ux");
-    let o = mlsm()
-        .arg("plot")
-        .arg(&run)
-        .args(["--component", "ux", "--normalise", "common", "-q", "--out"])
-        .arg(&ux)
-        .output()
-        .unwrap();
+    let o = plot_into(
+        &run,
+        &ux,
+        &["--component", "ux", "--normalise", "common", "-q"],
+    );
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let t = svg_texts(&ux.join("record_section.svg"));
     assert!(
@@ -319,13 +323,7 @@ fn analyze_plot_draws_with_the_new_results() {
 /// written.
 fn assert_bad(dir: &Path, fragments: &[&str]) {
     let out = dir.with_extension("figs");
-    let o = mlsm()
-        .arg("plot")
-        .arg(dir)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = plot_into(dir, &out, &[]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     for f in fragments {

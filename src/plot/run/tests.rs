@@ -40,6 +40,12 @@ fn section_input() -> (Vec<f64>, Vec<SectionTrace>) {
     (times, traces)
 }
 
+/// The record section of [`section_input`] (u_y).
+fn section(norm: Normalisation, picks: Option<&[PickRow]>, fits: &[FitRow]) -> Figure {
+    let (t, tr) = section_input();
+    record_section(&INPUTS, &t, &tr, Quantity::Uy, norm, picks, fits)
+}
+
 fn picks() -> Vec<PickRow> {
     [
         (1.0, "P", Some(1.0)),
@@ -85,16 +91,7 @@ fn receiver_spacing_is_the_median_gap() {
 
 #[test]
 fn record_section_per_trace_puts_each_peak_at_the_half_height() {
-    let (t, tr) = section_input();
-    let fig = record_section(
-        &INPUTS,
-        &t,
-        &tr,
-        Quantity::Uy,
-        Normalisation::PerTrace,
-        None,
-        &[],
-    );
+    let fig = section(Normalisation::PerTrace, None, &[]);
     assert!(fig.title.starts_with("Record section, u_y — d = 0.2 mm"));
     let p = line(&fig);
     assert_eq!(p.series.len(), 3);
@@ -120,16 +117,7 @@ fn record_section_per_trace_puts_each_peak_at_the_half_height() {
 
 #[test]
 fn record_section_common_scale_keeps_amplitude_ratios_and_cuts_the_source_trace() {
-    let (t, tr) = section_input();
-    let fig = record_section(
-        &INPUTS,
-        &t,
-        &tr,
-        Quantity::Uy,
-        Normalisation::Common,
-        None,
-        &[],
-    );
+    let fig = section(Normalisation::Common, None, &[]);
     let p = line(&fig);
     let top = |k: usize, r: f64| {
         p.series[k]
@@ -148,7 +136,6 @@ fn record_section_common_scale_keeps_amplitude_ratios_and_cuts_the_source_trace(
 
 #[test]
 fn record_section_draws_picks_and_moveout_lines() {
-    let (t, tr) = section_input();
     let fits = vec![
         FitRow {
             fit: "P".into(),
@@ -167,15 +154,7 @@ fn record_section_draws_picks_and_moveout_lines() {
         },
     ];
     let pk = picks();
-    let fig = record_section(
-        &INPUTS,
-        &t,
-        &tr,
-        Quantity::Uy,
-        Normalisation::PerTrace,
-        Some(&pk),
-        &fits,
-    );
+    let fig = section(Normalisation::PerTrace, Some(&pk), &fits);
     let p = line(&fig);
     let names: Vec<&str> = p.series.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(
@@ -267,17 +246,8 @@ fn snapshot_uses_the_fig9_colour_limit() {
 
 #[test]
 fn a_record_section_renders_without_clipped_text() {
-    let (t, tr) = section_input();
     let pk = picks();
-    let fig = record_section(
-        &INPUTS,
-        &t,
-        &tr,
-        Quantity::Uy,
-        Normalisation::PerTrace,
-        Some(&pk),
-        &[],
-    );
+    let fig = section(Normalisation::PerTrace, Some(&pk), &[]);
     let png = render_png(&fig, LINE_SIZE.0, LINE_SIZE.1).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
     let svg = render_svg(&fig, LINE_SIZE.0, LINE_SIZE.1).unwrap();
