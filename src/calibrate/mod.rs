@@ -47,6 +47,7 @@ pub mod dakota_output;
 mod error;
 pub mod output;
 pub mod problem;
+pub mod restart;
 pub mod runner;
 pub mod setup;
 
@@ -56,7 +57,7 @@ pub use error::CalibrateError;
 pub use output::{dakota_blocks, tabular, Counts, Interval, Iterate, Named, Summary, TabularRow};
 pub use problem::{
     build_evaluation, interpret_results, Abort, DriverOutcome, EvalEvent, Evaluator, HistoryEntry,
-    Problem, ProblemLog, Request, RunCounts,
+    Problem, ProblemLog, Request, Restart, RestartSink, RunCounts,
 };
 pub use runner::{
     in_process_config, params_format_of, results_format_of, ForkEvaluator, ForkSettings,
@@ -81,10 +82,67 @@ pub struct Solved {
     pub iterates: Vec<Iterate>,
 }
 
+/// The error for a study that was aborted, naming the deck line of `failure_capture` (a
+/// captured failure) or of `analysis_drivers` (a driver that could not be run or read).
+pub fn abort_error(a: &Abort, deck_text: &str) -> CalibrateError {
+    let line = match a.keyword {
+        "failure_capture" => {
+            let l = keyword_line(deck_text, &["failure_capture"]);
+            if l == 0 {
+                keyword_line(deck_text, &["analysis_drivers", "analysis_driver"])
+            } else {
+                l
+            }
+        }
+        _ => keyword_line(deck_text, &["analysis_drivers", "analysis_driver"]),
+    };
+    CalibrateError::Aborted {
+        line,
+        keyword: if a.keyword == "restart" {
+            "analysis_drivers".to_string()
+        } else {
+            a.keyword.to_string()
+        },
+        eval_id: a.eval_id,
+        message: a.message.clone(),
+    }
+}
+
+/// Run a parameter study: every point of `study` in Dakota's order through `evaluator`, with
+/// the deck's `failure_capture`, evaluation cache and restart journal, `chunk` points at a
+/// time (1 when synchronous, `evaluation_concurrency` when asynchronous). Stops at an abort;
+/// the log then holds the evaluations before it and [`ProblemLog::abort`] the reason.
+pub fn run_study<E: Evaluator + ?Sized>(
+    cal: &Calibration,
+    deck: &CalibrationDeck,
+    study: &crate::dakota::deck::ParameterStudy,
+    chunk: usize,
+    evaluator: &E,
+    on_event: &(dyn Fn(&EvalEvent) + Sync),
+    restart: Restart<'_>,
+) -> ProblemLog {
+    let problem = Problem::new(
+        cal,
+        evaluator,
+        deck.interface.failure_capture.clone(),
+        !deck.interface.deactivate.evaluation_cache,
+        on_event,
+    )
+    .with_restart(restart);
+    for group in study.points(&deck.variables).chunks(chunk.max(1)) {
+        problem.evaluate_points(group);
+        if problem.aborted().is_some() {
+            break;
+        }
+    }
+    problem.finish()
+}
+
 /// Solve the calibration, running `evaluator` for every evaluation with the deck's
-/// `failure_capture` and evaluation cache; `progress` sees every iterate, `on_event` every
-/// evaluation. An abort (driver failure, captured failure under `abort`, …) is an error naming
-/// the deck line of `analysis_drivers` or `failure_capture`.
+/// `failure_capture`, evaluation cache and restart journal; `progress` sees every iterate,
+/// `on_event` every evaluation. An abort (driver failure, captured failure under `abort`, …)
+/// stops the solve early and is left in the log ([`ProblemLog::abort`], see [`abort_error`]),
+/// so that the caller can still write what was evaluated.
 pub fn solve<E: Evaluator + ?Sized>(
     cal: &Calibration,
     deck: &CalibrationDeck,
@@ -92,6 +150,7 @@ pub fn solve<E: Evaluator + ?Sized>(
     evaluator: &E,
     progress: &mut dyn FnMut(&IterationRecord<'_>),
     on_event: &(dyn Fn(&EvalEvent) + Sync),
+    restart: Restart<'_>,
 ) -> Result<Solved, CalibrateError> {
     let bad_settings = |e: crate::optim::OptimError| CalibrateError::BadValue {
         line: 0,
@@ -105,7 +164,8 @@ pub fn solve<E: Evaluator + ?Sized>(
         deck.interface.failure_capture.clone(),
         !deck.interface.deactivate.evaluation_cache,
         on_event,
-    );
+    )
+    .with_restart(restart);
     let mut iterates: Vec<Iterate> = Vec::new();
     let mut start = cal.initial_point.clone();
     let (mut used_iterations, mut used_evaluations) = (0usize, 0usize);
@@ -172,25 +232,6 @@ pub fn solve<E: Evaluator + ?Sized>(
         start = report.x.clone();
     };
     let log = problem.finish();
-    if let Some(a) = &log.abort {
-        let line = match a.keyword {
-            "failure_capture" => {
-                let l = keyword_line(deck_text, &["failure_capture"]);
-                if l == 0 {
-                    keyword_line(deck_text, &["analysis_drivers", "analysis_driver"])
-                } else {
-                    l
-                }
-            }
-            _ => keyword_line(deck_text, &["analysis_drivers", "analysis_driver"]),
-        };
-        return Err(CalibrateError::Aborted {
-            line,
-            keyword: a.keyword.to_string(),
-            eval_id: a.eval_id,
-            message: a.message.clone(),
-        });
-    }
     Ok(Solved {
         report,
         log,

@@ -37,7 +37,15 @@ use crate::dakota::params::{VarValue, Variable};
 use crate::dakota::results::{read_results, ResultsFormat, ResultsOutcome};
 use crate::optim::{EvalFailure, Residuals};
 
+use super::restart::{point_key, record_line, Record, Served};
 use super::setup::Calibration;
+
+/// Where completed evaluations are journaled (`runner::RestartWriter` appends and flushes
+/// each line to the restart file before returning).
+pub trait RestartSink: Sync {
+    /// Append one journal line; an error aborts the study.
+    fn append(&self, line: &str) -> Result<(), String>;
+}
 
 /// Maximum number of interval halvings in `failure_capture continuation` (Dakota: 10, f05).
 pub const MAX_CONTINUATION_CUTS: usize = 10;
@@ -132,6 +140,9 @@ pub struct RunCounts {
     pub driver_runs: usize,
     /// Evaluations that failed (after failure capture), including non-finite values.
     pub failed: usize,
+    /// Evaluations served from the restart journal (`--read-restart`) instead of running the
+    /// driver (counted in `new` too).
+    pub restarted: usize,
 }
 
 /// One solver-level evaluation (the initial point and trial points; finite-difference points
@@ -190,8 +201,19 @@ struct State {
 }
 
 fn key(x: &[f64]) -> Vec<u64> {
-    // +0.0 and -0.0 are the same point.
-    x.iter().map(|v| (v + 0.0).to_bits()).collect()
+    point_key(x)
+}
+
+/// The restart side of a [`Problem`]: journaled points to serve, and where to journal.
+#[derive(Clone, Copy, Default)]
+pub struct Restart<'a> {
+    /// Evaluations read from `--read-restart`.
+    pub served: Option<&'a Served>,
+    /// The journal being written.
+    pub sink: Option<&'a dyn RestartSink>,
+    /// Whether served evaluations are journaled again (false when reading and writing the same
+    /// file, which holds them already).
+    pub rejournal_served: bool,
 }
 
 /// The calibration problem: implements [`Residuals`] by running the driver.
@@ -201,6 +223,7 @@ pub struct Problem<'a, E: Evaluator + ?Sized> {
     capture: FailureCapture,
     cache: bool,
     on_event: &'a (dyn Fn(&EvalEvent) + Sync),
+    restart: Restart<'a>,
     state: Mutex<State>,
 }
 
@@ -220,6 +243,7 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
             capture,
             cache,
             on_event,
+            restart: Restart::default(),
             state: Mutex::new(State {
                 next_id: 1,
                 counts: RunCounts::default(),
@@ -236,6 +260,35 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
     /// `0 analysis_components`, `0 metadata`).
     pub fn evaluation(&self, eval_id: usize, x: &[f64]) -> Evaluation {
         build_evaluation(self.cal, eval_id, x)
+    }
+
+    /// Serve and journal evaluations as `restart` says.
+    pub fn with_restart(self, restart: Restart<'a>) -> Self {
+        Problem { restart, ..self }
+    }
+
+    /// Journal one completed evaluation; a write failure aborts the study.
+    fn journal(&self, st: &mut State, eval_id: usize, x: &[f64], values: Option<&[f64]>) {
+        let Some(sink) = self.restart.sink else {
+            return;
+        };
+        let rec = Record {
+            eval_id,
+            x: x.to_vec(),
+            asv: vec![1; self.cal.n_functions()],
+            values: values.map(<[f64]>::to_vec),
+        };
+        if let Err(m) = sink.append(&record_line(&rec)) {
+            let m = format!("cannot append evaluation {eval_id} to the restart journal: {m}");
+            self.abort(st, eval_id, "restart", m);
+        }
+    }
+
+    /// Evaluate `xs` as solver-level evaluations (recorded in the history and the tabular
+    /// file), in order; a parameter study's points.
+    pub fn evaluate_points(&self, xs: &[Vec<f64>]) -> Vec<Result<Vec<f64>, EvalFailure>> {
+        let refs: Vec<&[f64]> = xs.iter().map(Vec::as_slice).collect();
+        self.evaluate(&refs, true)
     }
 
     /// The abort, if the study was aborted.
@@ -428,10 +481,15 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
         }
         enum Slot {
             Cached(usize, Vec<f64>),
+            /// The same point as an earlier request of this call (Dakota finds duplicates
+            /// among queued evaluations too).
+            Pending(usize),
+            Served(usize, Option<Vec<f64>>),
             Run(usize),
         }
         let mut slots = Vec::with_capacity(xs.len());
         let mut requests = Vec::new();
+        let mut queued: BTreeMap<Vec<u64>, ()> = BTreeMap::new();
         for x in xs {
             let id = st.next_id;
             st.next_id += 1;
@@ -441,12 +499,28 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
             } else {
                 None
             };
-            match hit {
-                Some(raw) => {
+            let asv = vec![1u8; self.cal.n_functions()];
+            let served = match (&hit, self.restart.served) {
+                (None, Some(s)) => s.get(x, &asv),
+                _ => None,
+            };
+            if hit.is_none() && self.cache && queued.contains_key(&key(x)) {
+                st.counts.duplicate += 1;
+                slots.push(Slot::Pending(id));
+                continue;
+            }
+            queued.insert(key(x), ());
+            match (hit, served) {
+                (Some(raw), _) => {
                     st.counts.duplicate += 1;
                     slots.push(Slot::Cached(id, raw));
                 }
-                None => {
+                (None, Some(outcome)) => {
+                    st.counts.new += 1;
+                    st.counts.restarted += 1;
+                    slots.push(Slot::Served(id, outcome));
+                }
+                (None, None) => {
                     slots.push(Slot::Run(requests.len()));
                     requests.push(Request {
                         eval_id: id,
@@ -480,6 +554,24 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
             }
             let (id, raw, duplicate) = match slot {
                 Slot::Cached(id, raw) => (id, Some(raw), true),
+                Slot::Pending(id) => (id, st.seen.get(&key(x)).map(|(_, r)| r.clone()), true),
+                Slot::Served(id, outcome) => {
+                    let raw = match outcome {
+                        Some(v) => Some(v),
+                        // A journaled failure fails the same way again.
+                        None => self.resolve(&mut st, id, x, DriverOutcome::Fail),
+                    };
+                    if self.restart.rejournal_served {
+                        self.journal(&mut st, id, x, raw.as_deref());
+                    }
+                    if let Some(v) = &raw {
+                        st.seen.entry(key(x)).or_insert_with(|| (id, v.clone()));
+                        if v.iter().all(|f| f.is_finite()) {
+                            st.last_good = Some(x.to_vec());
+                        }
+                    }
+                    (id, raw, false)
+                }
                 Slot::Run(k) => {
                     let first = outcomes
                         .get_mut(k)
@@ -487,6 +579,17 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
                         .unwrap_or(DriverOutcome::Abort("missing outcome".into()));
                     let id = requests.get(k).map_or(0, |r| r.eval_id);
                     let raw = self.resolve(&mut st, id, x, first);
+                    // Journal the completed evaluation before it counts: its values, or the
+                    // failure that aborted the study (a driver that could not be run or read
+                    // did not complete, and is not journaled).
+                    let captured_abort = raw.is_none()
+                        && st
+                            .abort
+                            .as_ref()
+                            .is_some_and(|a| a.keyword == "failure_capture");
+                    if raw.is_some() || captured_abort {
+                        self.journal(&mut st, id, x, raw.as_deref());
+                    }
                     if let Some(v) = &raw {
                         st.seen.entry(key(x)).or_insert_with(|| (id, v.clone()));
                         if v.iter().all(|f| f.is_finite()) {

@@ -34,13 +34,15 @@ use std::process::Command;
 use rayon::prelude::*;
 
 use crate::dakota::deck::{CalibrationDeck, Concurrency, WorkDirectory};
-use crate::dakota::params::{parse_parameters, write_parameters, ParamsFormat};
+use crate::dakota::params::{
+    parse_parameters, write_parameters, AnalysisComponent, Evaluation, ParamsFormat,
+};
 use crate::dakota::results::{write_fail, write_results, ResultsFormat};
 use crate::driver::{Driver, Outcome};
 
 use super::command::split_driver;
 use super::error::CalibrateError;
-use super::problem::{interpret_results, DriverOutcome, Evaluator, Request};
+use super::problem::{interpret_results, DriverOutcome, Evaluator, Request, RestartSink};
 use super::setup::keyword_line;
 
 /// The deck's `parameters_format` as the params writer's format.
@@ -63,6 +65,35 @@ pub fn results_format_of(deck: &CalibrationDeck) -> ResultsFormat {
     }
 }
 
+/// Each driver's share of the analysis components as the parameters file lists them: the
+/// component, then the driver string as written in the deck (`c1 AC_1:drv.py --flag a`).
+pub fn driver_components<'a>(
+    drivers: &[String],
+    share: impl Fn(usize) -> &'a [String],
+) -> Vec<Vec<AnalysisComponent>> {
+    drivers
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            share(k)
+                .iter()
+                .map(|c| AnalysisComponent {
+                    component: c.clone(),
+                    driver: d.clone(),
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// `eval` as driver `k` receives it: with that driver's analysis components.
+fn for_driver(eval: &Evaluation, components: &[AnalysisComponent]) -> Evaluation {
+    Evaluation {
+        analysis_components: components.to_vec(),
+        ..eval.clone()
+    }
+}
+
 /// Everything the fork evaluator needs, taken from the deck.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ForkSettings {
@@ -70,6 +101,9 @@ pub struct ForkSettings {
     pub launch_dir: PathBuf,
     /// Each analysis driver split into words.
     pub drivers: Vec<Vec<String>>,
+    /// Each driver's `analysis_components`, tagged with the driver string as written (what
+    /// Dakota puts after `AC_i:`; docs/dakota-protocol.md §3).
+    pub components: Vec<Vec<AnalysisComponent>>,
     /// Deck line of `analysis_drivers`.
     pub driver_line: usize,
     /// `parameters_file`, if named.
@@ -90,6 +124,8 @@ pub struct ForkSettings {
     pub allow_existing_results: bool,
     /// Drivers run at once (≥ 1; `usize::MAX` for "all of a batch").
     pub concurrency: usize,
+    /// `batch [size N]`: evaluations per driver run (`usize::MAX` without `size`).
+    pub batch: Option<usize>,
     /// Directories put on `PATH` after Dakota's `.:<launch dir>`.
     pub extra_path: Vec<PathBuf>,
 }
@@ -113,24 +149,28 @@ impl ForkSettings {
             })?;
             drivers.push(words);
         }
-        let concurrency = match i.concurrency {
-            Concurrency::Synchronous => 1,
+        let (concurrency, batch) = match i.concurrency {
+            Concurrency::Synchronous => (1, None),
             Concurrency::Asynchronous {
                 evaluation_concurrency,
-            } => evaluation_concurrency.unwrap_or(usize::MAX).max(1),
-            Concurrency::Batch { .. } => {
-                return Err(CalibrateError::Unsupported {
-                    line: keyword_line(deck_text, &["batch"]),
-                    keyword: "batch".into(),
-                    message: "batch evaluation is not supported by the built-in solver; use \
-                              `asynchronous evaluation_concurrency N`"
-                        .into(),
-                })
+            } => (evaluation_concurrency.unwrap_or(usize::MAX).max(1), None),
+            Concurrency::Batch { size } => {
+                if i.analysis_drivers.len() > 1 {
+                    return Err(CalibrateError::Unsupported {
+                        line: keyword_line(deck_text, &["batch"]),
+                        keyword: "batch".into(),
+                        message: "batch mode with several analysis_drivers: Dakota 6.24 does \
+                                  not support it either; give one driver"
+                            .into(),
+                    });
+                }
+                (usize::MAX, Some(size.unwrap_or(usize::MAX)))
             }
         };
         Ok(ForkSettings {
             launch_dir: launch_dir.to_path_buf(),
             drivers,
+            components: driver_components(&i.analysis_drivers, |k| i.components_of(k)),
             driver_line,
             parameters_file: i.parameters_file.clone(),
             results_file: i.results_file.clone(),
@@ -141,6 +181,7 @@ impl ForkSettings {
             work_directory: i.work_directory.clone(),
             allow_existing_results: i.allow_existing_results,
             concurrency,
+            batch,
             extra_path,
         })
     }
@@ -150,6 +191,8 @@ impl ForkSettings {
 #[derive(Debug)]
 pub struct ForkEvaluator {
     s: ForkSettings,
+    /// Batches run so far (batch mode numbers them from 1).
+    batches: std::sync::atomic::AtomicUsize,
     /// Base of temporary work directories (`/tmp/dakota_work_XXXXXXXX`) when the deck names
     /// none.
     temp_work_base: Option<PathBuf>,
@@ -252,7 +295,11 @@ impl ForkEvaluator {
             }
             _ => None,
         };
-        Ok(ForkEvaluator { s, temp_work_base })
+        Ok(ForkEvaluator {
+            s,
+            batches: std::sync::atomic::AtomicUsize::new(0),
+            temp_work_base,
+        })
     }
 
     /// The settings in use.
@@ -336,16 +383,20 @@ impl ForkEvaluator {
         Ok((dir, created))
     }
 
-    fn run_one(&self, req: &Request) -> DriverOutcome {
-        let id = req.eval_id;
+    /// Run the driver(s) for `reqs` in the evaluation's (or batch's) work directory; `tag` is
+    /// the evaluation id, or the batch number in batch mode.
+    fn run_tagged(&self, reqs: &[Request], tag: usize, batch: bool) -> Vec<DriverOutcome> {
+        let all = |o: DriverOutcome| vec![o; reqs.len()];
         let (dir, created) = match &self.s.work_directory {
             None => (self.s.launch_dir.clone(), false),
-            Some(w) => match self.work_dir(w, id) {
+            Some(w) => match self.work_dir(w, tag) {
                 Ok(d) => d,
-                Err(m) => return DriverOutcome::Abort(m),
+                Err(m) => return all(DriverOutcome::Abort(m)),
             },
         };
-        let outcome = self.run_in(req, &dir);
+        let outcomes = self
+            .run_in(reqs, tag, batch, &dir)
+            .unwrap_or_else(|abort| all(abort));
         if created
             && !self
                 .s
@@ -355,12 +406,25 @@ impl ForkEvaluator {
         {
             std::fs::remove_dir_all(&dir).ok();
         }
-        outcome
+        outcomes
     }
 
-    fn run_in(&self, req: &Request, dir: &Path) -> DriverOutcome {
-        let id = req.eval_id;
-        let tag = |name: String| {
+    /// One driver run on `reqs` (one evaluation, or a batch): the outcomes of each, summed
+    /// over the drivers; `Err` aborts them all.
+    fn run_in(
+        &self,
+        reqs: &[Request],
+        tag: usize,
+        batch: bool,
+        dir: &Path,
+    ) -> Result<Vec<DriverOutcome>, DriverOutcome> {
+        let id = tag;
+        let what = if batch {
+            format!("batch {tag}")
+        } else {
+            format!("evaluation {tag}")
+        };
+        let tagged = |name: String| {
             if self.s.file_tag {
                 format!("{name}.{id}")
             } else {
@@ -369,8 +433,8 @@ impl ForkEvaluator {
         };
         let pick = |given: &Option<String>, prefix: &str| -> Result<String, String> {
             match given {
-                Some(n) => Ok(tag(n.clone())),
-                None => temp_name(prefix).map(|p| tag(p.to_string_lossy().into_owned())),
+                Some(n) => Ok(tagged(n.clone())),
+                None => temp_name(prefix).map(|p| tagged(p.to_string_lossy().into_owned())),
             }
         };
         let (pbase, rbase) = match (
@@ -378,15 +442,11 @@ impl ForkEvaluator {
             pick(&self.s.results_file, "dakota_results_"),
         ) {
             (Ok(p), Ok(r)) => (p, r),
-            (Err(m), _) | (_, Err(m)) => return DriverOutcome::Abort(m),
+            (Err(m), _) | (_, Err(m)) => return Err(DriverOutcome::Abort(m)),
         };
-        let params_text = write_parameters(
-            std::slice::from_ref(&req.evaluation),
-            self.s.parameters_format,
-        );
         let path_env = self.path_env(self.s.work_directory.as_ref().map(|_| dir));
         let multi = self.s.drivers.len() > 1;
-        let mut sum: Option<Vec<f64>> = None;
+        let mut sum: Vec<Option<DriverOutcome>> = vec![None; reqs.len()];
         for (k, words) in self.s.drivers.iter().enumerate() {
             let suffix = |b: &str| {
                 if multi {
@@ -397,17 +457,30 @@ impl ForkEvaluator {
             };
             let (pname, rname) = (suffix(&pbase), suffix(&rbase));
             let (ppath, rpath) = (dir.join(&pname), dir.join(&rname));
+            let components = self.s.components.get(k).map_or(&[][..], Vec::as_slice);
+            let evals: Vec<Evaluation> = reqs
+                .iter()
+                .map(|r| {
+                    let mut e = for_driver(&r.evaluation, components);
+                    if batch {
+                        // Dakota 6.24 batch ids: `<batch>:<eval>` (dakota.md §2.1).
+                        e.eval_id = format!("{tag}:{}", r.eval_id);
+                    }
+                    e
+                })
+                .collect();
+            let params_text = write_parameters(&evals, self.s.parameters_format);
             if let Err(e) = std::fs::write(&ppath, &params_text) {
-                return DriverOutcome::Abort(format!(
-                    "Error: cannot write parameters file \"{pname}\" for evaluation {id}: {}",
+                return Err(DriverOutcome::Abort(format!(
+                    "Error: cannot write parameters file \"{pname}\" for {what}: {}",
                     strerror(&e)
-                ));
+                )));
             }
             if !self.s.allow_existing_results {
                 std::fs::remove_file(&rpath).ok();
             }
             let Some((program, args)) = words.split_first() else {
-                return DriverOutcome::Abort("empty analysis driver".into());
+                return Err(DriverOutcome::Abort("empty analysis driver".into()));
             };
             let program = if program.starts_with("./") || program.starts_with("../") {
                 self.s.launch_dir.join(program).into_os_string()
@@ -423,52 +496,73 @@ impl ForkEvaluator {
                 .env("DAKOTA_RESULTS_FILE", &rbase)
                 .env("PATH", &path_env)
                 .status();
-            let finish = |out: DriverOutcome| {
+            let finish = |out| {
                 self.cleanup(dir, &pname, &rname, id);
                 out
             };
             match status {
                 Err(e) => {
-                    return finish(DriverOutcome::Abort(format!(
+                    return finish(Err(DriverOutcome::Abort(format!(
                         "Fork application failure, aborting. System error message: {} \
                          (driver `{}`)",
                         strerror(&e),
                         program.to_string_lossy()
-                    )))
+                    ))))
                 }
                 Ok(st) => {
                     use std::os::unix::process::ExitStatusExt;
                     if let Some(sig) = st.signal() {
-                        return finish(DriverOutcome::Abort(format!(
-                            "Fork application failure, aborting. The driver was killed by \
-                             signal {sig}."
-                        )));
+                        // Dakota 6.24 aborts here whatever failure_capture says; the fallback
+                        // counts a failed evaluation instead, so that a driver killed by a
+                        // scheduler (srun, a time limit) gets failure_capture
+                        // (docs/dakota-protocol.md §4).
+                        eprintln!(
+                            "mlsm calibrate: {what}: the driver `{}` was killed by signal \
+                             {sig}: a failed evaluation (failure_capture applies)",
+                            program.to_string_lossy()
+                        );
+                        return finish(Ok(vec![DriverOutcome::Fail; reqs.len()]));
                     }
                 }
             }
             let text = match std::fs::read(&rpath) {
                 Ok(bytes) => String::from_utf8_lossy(&bytes).into_owned(),
                 Err(_) => {
-                    return finish(DriverOutcome::Abort(format!(
-                        "Error: cannot open results file \"{rname}\" for evaluation {id} (the \
-                         driver wrote no results file)"
-                    )))
+                    return finish(Err(DriverOutcome::Abort(format!(
+                        "Error: cannot open results file \"{rname}\" for {what} (the driver \
+                         wrote no results file)"
+                    ))))
                 }
             };
-            match finish(interpret_results(&text, req, self.s.results_format, &rname)) {
-                DriverOutcome::Values(v) => {
-                    sum = Some(match sum {
-                        None => v,
-                        Some(s) => s.iter().zip(&v).map(|(a, b)| a + b).collect(),
-                    });
-                }
-                other => return other,
+            let sets = if batch {
+                split_batch_results(&text, self.s.results_format, reqs.len()).map_err(|m| {
+                    DriverOutcome::Abort(format!(
+                        "Error(s) encountered reading batch results file {rname}: {m}"
+                    ))
+                })
+            } else {
+                Ok(vec![text])
+            };
+            self.cleanup(dir, &pname, &rname, id);
+            let sets = sets?;
+            for ((slot, req), set) in sum.iter_mut().zip(reqs).zip(&sets) {
+                let out = interpret_results(set, req, self.s.results_format, &rname);
+                *slot = Some(match (slot.take(), out) {
+                    (None, o) => o,
+                    (Some(DriverOutcome::Values(a)), DriverOutcome::Values(b)) => {
+                        DriverOutcome::Values(a.iter().zip(&b).map(|(x, y)| x + y).collect())
+                    }
+                    (Some(DriverOutcome::Abort(m)), _) | (_, DriverOutcome::Abort(m)) => {
+                        DriverOutcome::Abort(m)
+                    }
+                    _ => DriverOutcome::Fail,
+                });
             }
         }
-        match sum {
-            Some(v) => DriverOutcome::Values(v),
-            None => DriverOutcome::Abort("no analysis driver".into()),
-        }
+        Ok(sum
+            .into_iter()
+            .map(|o| o.unwrap_or_else(|| DriverOutcome::Abort("no analysis driver".into())))
+            .collect())
     }
 
     /// Delete (or, with `file_save`, keep or rename) the files of one driver run.
@@ -492,17 +586,30 @@ impl ForkEvaluator {
 
 impl Evaluator for ForkEvaluator {
     fn run(&self, requests: &[Request]) -> Vec<DriverOutcome> {
+        if let Some(size) = self.s.batch {
+            let mut out = Vec::with_capacity(requests.len());
+            for group in requests.chunks(size.max(1)) {
+                let b = self
+                    .batches
+                    .fetch_add(1, std::sync::atomic::Ordering::SeqCst)
+                    + 1;
+                out.extend(self.run_tagged(group, b, true));
+            }
+            return out;
+        }
+        let one = |r: &Request| {
+            self.run_tagged(std::slice::from_ref(r), r.eval_id, false)
+                .pop()
+                .unwrap_or_else(|| DriverOutcome::Abort("no outcome".into()))
+        };
         let chunk = self.s.concurrency.clamp(1, requests.len().max(1));
         if chunk == 1 {
-            return requests.iter().map(|r| self.run_one(r)).collect();
+            return requests.iter().map(one).collect();
         }
         let mut out = Vec::with_capacity(requests.len());
         for group in requests.chunks(chunk) {
             let outcomes: Vec<DriverOutcome> = std::thread::scope(|scope| {
-                let handles: Vec<_> = group
-                    .iter()
-                    .map(|r| scope.spawn(move || self.run_one(r)))
-                    .collect();
+                let handles: Vec<_> = group.iter().map(|r| scope.spawn(move || one(r))).collect();
                 handles
                     .into_iter()
                     .map(|h| {
@@ -515,6 +622,96 @@ impl Evaluator for ForkEvaluator {
             out.extend(outcomes);
         }
         out
+    }
+}
+
+/// The result sets of a batch results file (docs/dakota-protocol.md §6): standard sets
+/// separated by lines starting with `#`, or a JSON array of result objects; `n` expected.
+pub fn split_batch_results(
+    text: &str,
+    format: ResultsFormat,
+    n: usize,
+) -> Result<Vec<String>, String> {
+    let sets: Vec<String> = match format {
+        ResultsFormat::Json => {
+            let v: serde_json::Value =
+                serde_json::from_str(text).map_err(|e| format!("not JSON: {e}"))?;
+            let arr = v
+                .as_array()
+                .ok_or("a JSON batch results file must be an array of result objects")?;
+            arr.iter().map(|e| e.to_string()).collect()
+        }
+        _ => {
+            let mut sets = vec![String::new()];
+            for line in text.split_inclusive('\n') {
+                if line.trim_start().starts_with('#') {
+                    sets.push(String::new());
+                } else if let Some(last) = sets.last_mut() {
+                    last.push_str(line);
+                }
+            }
+            sets
+        }
+    };
+    if sets.len() != n {
+        return Err(format!(
+            "{} result set(s) for the {n} evaluations of the batch (sets are separated by lines \
+             starting with `#`, or are the elements of a JSON array)",
+            sets.len()
+        ));
+    }
+    Ok(sets)
+}
+
+/// Appends journal records to the restart file (`--write-restart`), each with one `write`
+/// on a file opened for appending, then `fsync`, before the evaluation counts
+/// (docs/dakota-protocol.md §7).
+#[derive(Debug)]
+pub struct RestartWriter {
+    file: std::sync::Mutex<std::fs::File>,
+}
+
+impl RestartWriter {
+    /// A new journal at `path` (an existing file is replaced, as Dakota replaces its restart
+    /// file), starting with `header`.
+    pub fn create(path: &Path, header: &str) -> std::io::Result<Self> {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .write(true)
+            .truncate(true)
+            .open(path)?;
+        f.write_all(header.as_bytes())?;
+        f.sync_data()?;
+        drop(f);
+        Self::resume(path, None)
+    }
+
+    /// Continue the journal at `path`, first cutting it to `valid_len` bytes (a torn last
+    /// record dropped) when given.
+    pub fn resume(path: &Path, valid_len: Option<u64>) -> std::io::Result<Self> {
+        if let Some(len) = valid_len {
+            let f = std::fs::OpenOptions::new().write(true).open(path)?;
+            f.set_len(len)?;
+            f.sync_data()?;
+        }
+        let f = std::fs::OpenOptions::new().append(true).open(path)?;
+        Ok(RestartWriter {
+            file: std::sync::Mutex::new(f),
+        })
+    }
+}
+
+impl RestartSink for RestartWriter {
+    fn append(&self, line: &str) -> Result<(), String> {
+        use std::io::Write;
+        let mut f = self
+            .file
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        f.write_all(line.as_bytes())
+            .and_then(|()| f.sync_data())
+            .map_err(|e| strerror(&e))
     }
 }
 
@@ -585,20 +782,24 @@ pub struct InProcessEvaluator {
     driver: Driver,
     parameters_format: ParamsFormat,
     results_format: ResultsFormat,
+    components: Vec<AnalysisComponent>,
 }
 
 impl InProcessEvaluator {
     /// An in-process evaluator running `driver` (built from the deck's `--config` file); the
-    /// formats are the deck's `parameters_format` and `results_format`.
+    /// formats are the deck's `parameters_format` and `results_format`, `components` the
+    /// deck's analysis components (written into the parameters as for a forked driver).
     pub fn new(
         driver: Driver,
         parameters_format: ParamsFormat,
         results_format: ResultsFormat,
+        components: Vec<AnalysisComponent>,
     ) -> Self {
         InProcessEvaluator {
             driver,
             parameters_format,
             results_format,
+            components,
         }
     }
 
@@ -611,7 +812,7 @@ impl InProcessEvaluator {
             ))
         };
         let text = write_parameters(
-            std::slice::from_ref(&req.evaluation),
+            &[for_driver(&req.evaluation, &self.components)],
             self.parameters_format,
         );
         let evals = match parse_parameters(&text) {

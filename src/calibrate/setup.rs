@@ -260,6 +260,37 @@ impl Calibration {
         })
     }
 
+    /// The evaluation set-up of a parameter-study deck: the variables and response labels,
+    /// responses taken as they come (no data, weights or scales), Dakota's default settings
+    /// (no solver runs).
+    pub fn for_study(deck: &CalibrationDeck) -> Result<Self, CalibrateError> {
+        let v = &deck.variables;
+        let bounds = Bounds::new(v.lower_bounds.clone(), v.upper_bounds.clone()).map_err(|e| {
+            CalibrateError::BadValue {
+                line: 0,
+                keyword: "lower_bounds".into(),
+                message: e.to_string(),
+            }
+        })?;
+        let n_terms = deck.responses.calibration_terms;
+        Ok(Calibration {
+            descriptors: v.descriptors.clone(),
+            initial_point: v.initial_point.clone(),
+            bounds,
+            settings: Settings::default(),
+            function_labels: deck.responses.descriptors.clone(),
+            term_descriptors: deck.responses.descriptors.clone(),
+            transform: ResidualTransform {
+                n_terms,
+                observations: vec![vec![0.0; n_terms]],
+                inv_sigma: vec![vec![1.0; n_terms]],
+                factor: vec![1.0; n_terms],
+                has_data: false,
+            },
+            notes: Vec::new(),
+        })
+    }
+
     /// Number of continuous design variables.
     pub fn n_params(&self) -> usize {
         self.descriptors.len()
@@ -390,6 +421,13 @@ pub fn solver_settings(
         100.0 * eps
     });
     let (jacobian, fd_step) = match &deck.responses.gradients {
+        Gradients::None => {
+            return Err(CalibrateError::Unsupported {
+                line: line(&["no_gradients"]),
+                keyword: "no_gradients".into(),
+                message: "NL2SOL needs gradients: use `numerical_gradients`".into(),
+            })
+        }
         Gradients::Analytic => {
             return Err(CalibrateError::Unsupported {
                 line: line(&["analytic_gradients"]),

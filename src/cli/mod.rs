@@ -47,7 +47,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Dakota analysis driver: `mlsm dakota --config BASE.toml PARAMS RESULTS`.
     Dakota(dakota::DakotaArgs),
-    /// Run a Dakota NL2SOL calibration deck with the real Dakota or the built-in solver.
+    /// Run a Dakota deck (NL2SOL calibration or list/vector/centered/multidim parameter
+    /// study) with the real Dakota or the built-in fallback (alias: `study`).
+    #[command(alias = "study")]
     Calibrate(calibrate::CalibrateArgs),
     /// Re-run the analysis of an earlier run (OUT_DIR/config.toml + traces.csv): picks,
     /// velocities, ratios, analysis.json and spectra.csv.

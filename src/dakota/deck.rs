@@ -82,9 +82,10 @@ pub use types::{
     CalibrationDataSpec, CalibrationDeck, CalibrationResponses, Concurrency, ContinuousDesign,
     DataFileFormat, Deactivate, Environment, ExperimentData, FailureCapture, FdStepType,
     GradientSource, Gradients, Interface, IntervalType, Nl2solSettings, NumericalGradients,
-    OutputLevel, ParametersFormat, ResultsFormat, ScaleType, SingleModel, TabularData,
-    TabularFormat, VarianceType, WorkDirectory, DEFAULT_CONVERGENCE_TOLERANCE,
-    DEFAULT_FUNCTION_PRECISION, DEFAULT_MAX_FUNCTION_EVALUATIONS, DEFAULT_MAX_ITERATIONS,
+    OutputLevel, ParameterStudy, ParametersFormat, ResponseKind, ResultsFormat, ScaleType,
+    SingleModel, TabularData, TabularFormat, VarianceType, VectorSpec, WorkDirectory,
+    DEFAULT_CONVERGENCE_TOLERANCE, DEFAULT_FUNCTION_PRECISION, DEFAULT_MAX_FUNCTION_EVALUATIONS,
+    DEFAULT_MAX_ITERATIONS,
 };
 
 /// Parse and validate a Dakota deck for NL2SOL calibration.

@@ -292,14 +292,150 @@ fn build_environment(b: Option<&Block>, warnings: &mut Vec<DeckWarning>) -> R<En
     })
 }
 
+/// The method keywords the fallback runs.
+const METHODS: [&str; 5] = [
+    "nl2sol",
+    "list_parameter_study",
+    "vector_parameter_study",
+    "centered_parameter_study",
+    "multidim_parameter_study",
+];
+
+/// Integers `>= 0` given as a list of numbers (`partitions`, `steps_per_variable`).
+fn counts(n: &Node, v: &[f64]) -> R<Vec<usize>> {
+    v.iter()
+        .map(|&x| {
+            if x >= 0.0 && x.fract() == 0.0 && x <= MAX_COUNT as f64 {
+                Ok(x as usize)
+            } else {
+                Err(err(
+                    DeckErrorKind::BadValue,
+                    n,
+                    format!("must be whole numbers >= 0 (at most {MAX_COUNT}), found {x}"),
+                ))
+            }
+        })
+        .collect()
+}
+
+/// The parameter study of the method block, if it names one; `vars` fixes the lengths.
+fn build_study(b: &Block, vars: &ContinuousDesign) -> R<Option<ParameterStudy>> {
+    let s = Scope::of(&b.nodes);
+    let Some(m) = s.one_of(&METHODS)? else {
+        return Ok(None);
+    };
+    let n = vars.len();
+    let c = Scope::of(&m.children);
+    let what = format!("`continuous_design {n}`");
+    let need = |name: &str| -> R<&Node> {
+        c.get(name)
+            .ok_or_else(|| err(DeckErrorKind::MissingKeyword, m, format!("needs `{name}`")))
+    };
+    let finite_list = |node: &Node, v: &[f64]| -> R<()> {
+        match v.iter().find(|x| !x.is_finite()) {
+            Some(bad) => Err(err(
+                DeckErrorKind::BadValue,
+                node,
+                format!("values must be finite, found {bad}"),
+            )),
+            None => Ok(()),
+        }
+    };
+    let study = match m.spec.name {
+        "list_parameter_study" => {
+            let l = need("list_of_points")?;
+            let v = reals(l)?;
+            finite_list(l, v)?;
+            if v.is_empty() || v.len() % n != 0 {
+                return Err(err(
+                    DeckErrorKind::CountMismatch,
+                    l,
+                    format!(
+                        "{} value(s) given: a whole number of points of {n} value(s) each ({what})",
+                        v.len()
+                    ),
+                ));
+            }
+            ParameterStudy::List {
+                points: v.chunks(n).map(<[f64]>::to_vec).collect(),
+            }
+        }
+        "vector_parameter_study" => {
+            let along = match c.one_of(&["final_point", "step_vector"])? {
+                None => {
+                    return Err(err(
+                        DeckErrorKind::MissingKeyword,
+                        m,
+                        "needs `final_point` or `step_vector` (and `num_steps`)",
+                    ))
+                }
+                Some(a) => {
+                    let v = exact_len(a, reals(a)?, n, &what)?;
+                    finite_list(a, v)?;
+                    if a.spec.name == "final_point" {
+                        VectorSpec::FinalPoint(v.to_vec())
+                    } else {
+                        VectorSpec::StepVector(v.to_vec())
+                    }
+                }
+            };
+            let steps = need("num_steps")?;
+            let num_steps = count(steps, 0)?;
+            if num_steps == 0 && matches!(along, VectorSpec::FinalPoint(_)) {
+                return Err(err(
+                    DeckErrorKind::BadValue,
+                    steps,
+                    "must be >= 1 with `final_point`",
+                ));
+            }
+            ParameterStudy::Vector { along, num_steps }
+        }
+        "centered_parameter_study" => {
+            let sv = need("step_vector")?;
+            let step_vector = exact_len(sv, reals(sv)?, n, &what)?.to_vec();
+            finite_list(sv, &step_vector)?;
+            let sp = need("steps_per_variable")?;
+            let steps_per_variable = counts(sp, &len1(sp, reals(sp)?, n, "variable")?)?;
+            ParameterStudy::Centered {
+                step_vector,
+                steps_per_variable,
+            }
+        }
+        "multidim_parameter_study" => {
+            let p = need("partitions")?;
+            let partitions = counts(p, &len1(p, reals(p)?, n, "variable")?)?;
+            let unbounded = (0..n)
+                .find(|&i| !(vars.lower_bounds[i].is_finite() && vars.upper_bounds[i].is_finite()));
+            if let Some(i) = unbounded {
+                return Err(err(
+                    DeckErrorKind::Bounds,
+                    m,
+                    format!(
+                        "needs finite lower_bounds and upper_bounds; variable {} (`{}`) has [{}, {}]",
+                        i + 1,
+                        vars.descriptors[i],
+                        vars.lower_bounds[i],
+                        vars.upper_bounds[i]
+                    ),
+                ));
+            }
+            ParameterStudy::Multidim { partitions }
+        }
+        _ => return Ok(None),
+    };
+    Ok(Some(study))
+}
+
 fn build_method(b: &Block, warnings: &mut Vec<DeckWarning>) -> R<Nl2solSettings> {
     let s = Scope::of(&b.nodes);
-    if !s.has("nl2sol") {
+    if s.one_of(&METHODS)?.is_none() {
         return Err(DeckError::new(
             DeckErrorKind::MissingKeyword,
             b.line,
             "method",
-            "the method block names no method; the built-in fallback supports `nl2sol`",
+            "the method block names no method; the built-in fallback supports `nl2sol`, \
+             `list_parameter_study`, `vector_parameter_study`, `centered_parameter_study` and \
+             `multidim_parameter_study`",
         ));
     }
     let output = match s.get("output") {
@@ -677,14 +813,45 @@ fn calibration_data(s: &Scope<'_>, b: &Block, n_terms: usize) -> R<Option<Calibr
 
 fn build_responses(b: &Block, n_vars: usize) -> R<CalibrationResponses> {
     let s = Scope::of(&b.nodes);
-    let ct = s.get("calibration_terms").ok_or_else(|| {
-        DeckError::new(
-            DeckErrorKind::MissingKeyword,
-            b.line,
-            "responses",
-            "the responses block needs `calibration_terms N` (NL2SOL fits least-squares terms)",
-        )
-    })?;
+    let ct = s
+        .one_of(&[
+            "calibration_terms",
+            "response_functions",
+            "objective_functions",
+        ])?
+        .ok_or_else(|| {
+            DeckError::new(
+                DeckErrorKind::MissingKeyword,
+                b.line,
+                "responses",
+                "the responses block needs `calibration_terms N` (NL2SOL fits least-squares \
+                 terms), or `response_functions N` for a parameter study",
+            )
+        })?;
+    let kind = match ct.spec.name {
+        "response_functions" => ResponseKind::ResponseFunctions,
+        "objective_functions" => ResponseKind::ObjectiveFunctions,
+        _ => ResponseKind::CalibrationTerms,
+    };
+    if kind != ResponseKind::CalibrationTerms {
+        let calibration_only = [
+            "weights",
+            "primary_scales",
+            "calibration_data",
+            "calibration_data_file",
+            "scalar_calibration_terms",
+        ];
+        if let Some(k) = calibration_only.iter().find_map(|k| s.get(k)) {
+            return Err(err(
+                DeckErrorKind::Conflict,
+                k,
+                format!(
+                    "belongs to `calibration_terms`, not `{}` (line {})",
+                    ct.spelled, ct.line
+                ),
+            ));
+        }
+    }
     let n = count(ct, 1)?;
     let what = format!("`{} {n}` (line {})", ct.spelled, ct.line);
     if let Some(sc) = s.get("scalar_calibration_terms") {
@@ -698,7 +865,14 @@ fn build_responses(b: &Block, n_vars: usize) -> R<CalibrationResponses> {
         }
     }
     let descriptors = match s.get("descriptors") {
-        None => (1..=n).map(|i| format!("least_sq_term_{i}")).collect(),
+        None => {
+            let stem = match kind {
+                ResponseKind::CalibrationTerms => "least_sq_term",
+                ResponseKind::ResponseFunctions => "response_fn",
+                ResponseKind::ObjectiveFunctions => "obj_fn",
+            };
+            (1..=n).map(|i| format!("{stem}_{i}")).collect()
+        }
         Some(d) => {
             let v = exact_len(d, strs(d)?, n, &what)?;
             check_descriptors(d, v, "response")?;
@@ -735,15 +909,21 @@ fn build_responses(b: &Block, n_vars: usize) -> R<CalibrationResponses> {
     };
     let calibration_data = calibration_data(&s, b, n)?;
 
-    let gradients = match s.one_of(&["analytic_gradients", "numerical_gradients"])? {
+    let gradients = match s.one_of(&[
+        "analytic_gradients",
+        "numerical_gradients",
+        "no_gradients",
+    ])? {
         None => {
             return Err(DeckError::new(
                 DeckErrorKind::MissingKeyword,
                 b.line,
                 "responses",
-                "needs a gradient specification: `numerical_gradients` or `analytic_gradients`",
+                "needs a gradient specification: `numerical_gradients` or `analytic_gradients` \
+                 (`no_gradients` for a parameter study)",
             ))
         }
+        Some(g) if g.spec.name == "no_gradients" => Gradients::None,
         Some(g) if g.spec.name == "analytic_gradients" => Gradients::Analytic,
         Some(g) => {
             let c = Scope::of(&g.children);
@@ -836,6 +1016,7 @@ fn build_responses(b: &Block, n_vars: usize) -> R<CalibrationResponses> {
     Ok(CalibrationResponses {
         id: opt_string(s.get("id_responses"))?,
         calibration_terms: n,
+        kind,
         descriptors,
         weights,
         primary_scales,
@@ -862,6 +1043,26 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
             "an analysis driver must not be an empty string",
         ));
     }
+    let analysis_components = match s.get("analysis_components") {
+        None => Vec::new(),
+        Some(ac) => {
+            let v = strs(ac)?.to_vec();
+            // Dakota 6.24's message (docs/dakota-protocol.md §3).
+            if v.len() % analysis_drivers.len().max(1) != 0 {
+                return Err(err(
+                    DeckErrorKind::CountMismatch,
+                    ac,
+                    format!(
+                        "number of analysis_components must be evenly divisible by number of \
+                         analysis_drivers: {} components for {} drivers",
+                        v.len(),
+                        analysis_drivers.len()
+                    ),
+                ));
+            }
+            v
+        }
+    };
     if !s.has("fork") {
         warnings.push(DeckWarning {
             line: b.line,
@@ -1067,6 +1268,7 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
     let iface = Interface {
         id: opt_string(s.get("id_interface"))?,
         analysis_drivers,
+        analysis_components,
         parameters_file: opt_string(s.get("parameters_file"))?,
         results_file: opt_string(s.get("results_file"))?,
         file_tag: s.has("file_tag"),
@@ -1088,6 +1290,70 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
         });
     }
     Ok(iface)
+}
+
+/// NL2SOL needs calibration terms and gradients; the built-in parameter studies ask for
+/// values only.
+fn check_method_responses(
+    study: Option<&ParameterStudy>,
+    responses_b: &Block,
+    r: &CalibrationResponses,
+) -> R<()> {
+    let node = |names: &[&str]| -> Option<&Node> {
+        responses_b
+            .nodes
+            .iter()
+            .find(|n| names.contains(&n.spec.name))
+    };
+    let at = |names: &[&str], message: String| -> DeckError {
+        match node(names) {
+            Some(n) => err(DeckErrorKind::Unsupported, n, message),
+            None => DeckError::new(
+                DeckErrorKind::Unsupported,
+                responses_b.line,
+                "responses",
+                message,
+            ),
+        }
+    };
+    match study {
+        None => {
+            if r.kind != ResponseKind::CalibrationTerms {
+                return Err(at(
+                    &["response_functions", "objective_functions"],
+                    "NL2SOL minimises a sum of squares: declare `calibration_terms` instead".into(),
+                ));
+            }
+            if r.gradients == Gradients::None {
+                return Err(at(
+                    &["no_gradients"],
+                    "NL2SOL needs gradients: use `numerical_gradients` or `analytic_gradients`"
+                        .into(),
+                ));
+            }
+        }
+        Some(p) => {
+            if r.gradients != Gradients::None {
+                return Err(at(
+                    &["analytic_gradients", "numerical_gradients"],
+                    format!(
+                        "the built-in `{}` asks the driver for values only: use `no_gradients`",
+                        p.name()
+                    ),
+                ));
+            }
+            if r.calibration_data.is_some() {
+                return Err(at(
+                    &["calibration_data_file", "calibration_data"],
+                    format!(
+                        "calibration data is used by `nl2sol`, not by the built-in `{}`",
+                        p.name()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 fn find_node<'a>(b: Option<&'a Block>, path: &[&str]) -> Option<&'a Node> {
@@ -1173,6 +1439,8 @@ pub(crate) fn build_deck(blocks: &[Block], mut warnings: Vec<DeckWarning>) -> R<
     let variables = build_variables(variables_b)?;
     let responses = build_responses(responses_b, variables.len())?;
     let interface = build_interface(interface_b, responses.calibration_terms, &mut warnings)?;
+    let study = build_study(method_b, &variables)?;
+    check_method_responses(study.as_ref(), responses_b, &responses)?;
 
     check_pointer(
         environment.top_method_pointer.as_deref(),
@@ -1215,6 +1483,7 @@ pub(crate) fn build_deck(blocks: &[Block], mut warnings: Vec<DeckWarning>) -> R<
     Ok(CalibrationDeck {
         environment,
         method,
+        study,
         model,
         variables,
         interface,

@@ -120,8 +120,26 @@ const OUTPUT_LEVELS: &[Kw] = &[
     flag("quiet"),
     flag("silent"),
 ];
+const LIST: &[Kw] = &[
+    kw("list_of_points", Arg::RealList),
+    no(
+        "import_points_file",
+        "import_points_file is not read by the built-in fallback; give `list_of_points`",
+    ),
+];
+const VECTOR: &[Kw] = &[
+    kw("final_point", Arg::RealList),
+    kw("step_vector", Arg::RealList),
+    kw("num_steps", Arg::Int),
+];
+const CENTERED: &[Kw] = &[
+    kw("step_vector", Arg::RealList),
+    kw("steps_per_variable", Arg::RealList).alias(&["deltas_per_variable"]),
+];
+const MULTIDIM: &[Kw] = &[kw("partitions", Arg::RealList)];
 const OTHER_METHOD: &str =
-    "the built-in fallback runs only `nl2sol`; run Dakota itself for other methods";
+    "the built-in fallback runs `nl2sol` and the list, vector, centered and multidim parameter \
+     studies; run Dakota itself for other methods";
 const METHOD: &[Kw] = &[
     kw("id_method", Arg::Str),
     flag("output").kids(OUTPUT_LEVELS),
@@ -182,10 +200,10 @@ const METHOD: &[Kw] = &[
     no("surrogate_based_local", OTHER_METHOD),
     no("surrogate_based_global", OTHER_METHOD),
     no("sampling", OTHER_METHOD),
-    no("multidim_parameter_study", OTHER_METHOD),
-    no("vector_parameter_study", OTHER_METHOD),
-    no("list_parameter_study", OTHER_METHOD),
-    no("centered_parameter_study", OTHER_METHOD),
+    flag("multidim_parameter_study").kids(MULTIDIM),
+    flag("vector_parameter_study").kids(VECTOR),
+    flag("list_parameter_study").kids(LIST),
+    flag("centered_parameter_study").kids(CENTERED),
     no("bayes_calibration", OTHER_METHOD),
     no("local_reliability", OTHER_METHOD),
     no("global_reliability", OTHER_METHOD),
@@ -332,10 +350,7 @@ const INTERFACE: &[Kw] = &[
     no("grid", ONLY_FORK),
     no("input_filter", "input/output filters are not supported by the built-in fallback"),
     no("output_filter", "input/output filters are not supported by the built-in fallback"),
-    no(
-        "analysis_components",
-        "analysis_components are not passed on by the built-in fallback",
-    ),
+    kw("analysis_components", Arg::StrList),
     no("algebraic_mappings", "algebraic mappings are not supported"),
     no("verbatim", "`verbatim` driver commands are not supported by the built-in fallback"),
     kw("parameters_file", Arg::Str),
@@ -395,8 +410,6 @@ const NUMERICAL_GRADIENTS: &[Kw] = &[
 ];
 const NO_HESSIANS: &str =
     "NL2SOL builds its own Hessian approximation: the responses block must say `no_hessians`";
-const ONLY_CALIBRATION: &str =
-    "NL2SOL minimises a sum of squares: declare `calibration_terms` instead";
 const NO_CONSTRAINTS: &str = "NL2SOL handles bound constraints only (no nonlinear constraints)";
 const RESPONSES: &[Kw] = &[
     kw("id_responses", Arg::Str),
@@ -404,8 +417,8 @@ const RESPONSES: &[Kw] = &[
     kw("calibration_terms", Arg::Int).alias(&["least_squares_terms", "num_least_squares_terms"]),
     kw("scalar_calibration_terms", Arg::Int),
     no("field_calibration_terms", NO_FIELD),
-    no("objective_functions", ONLY_CALIBRATION).alias(&["num_objective_functions"]),
-    no("response_functions", ONLY_CALIBRATION).alias(&["num_response_functions"]),
+    kw("objective_functions", Arg::Int).alias(&["num_objective_functions"]),
+    kw("response_functions", Arg::Int).alias(&["num_response_functions"]),
     no(
         "primary_scale_types",
         "Dakota 6.24 rejects primary_scale_types for calibration_terms \
@@ -437,10 +450,7 @@ const RESPONSES: &[Kw] = &[
         "metadata",
         "response metadata is not supported by the built-in fallback",
     ),
-    no(
-        "no_gradients",
-        "NL2SOL needs gradients: use `numerical_gradients` or `analytic_gradients`",
-    ),
+    flag("no_gradients"),
     flag("analytic_gradients"),
     no(
         "mixed_gradients",

@@ -416,6 +416,7 @@ fn full_interface_every_option_and_pointers() {
         Interface {
             id: Some("I1".into()),
             analysis_drivers: vec!["mlsm dakota --config base.toml".into(), "post.sh".into()],
+            analysis_components: Vec::new(),
             parameters_file: Some("params.json".into()),
             results_file: Some("results.json".into()),
             file_tag: true,
@@ -745,7 +746,7 @@ const BAD: &[(&str, DeckErrorKind, &str, &str, &str)] = {
             Unsupported,
             "optpp_g_newton",
             "optpp_g_newton",
-            "runs only `nl2sol`",
+            "runs `nl2sol` and the list, vector",
         ),
         (
             "no_method_name",

@@ -9,8 +9,11 @@ use super::error::DeckWarning;
 pub struct CalibrationDeck {
     /// `environment` block (defaults when absent).
     pub environment: Environment,
-    /// `method` block: NL2SOL settings.
+    /// `method` block: NL2SOL settings (Dakota's defaults when the method is a parameter
+    /// study).
     pub method: Nl2solSettings,
+    /// The parameter study, when the method is one (`None`: `nl2sol`).
+    pub study: Option<ParameterStudy>,
     /// Optional `model single` block.
     pub model: Option<SingleModel>,
     /// `variables` block: continuous design variables.
@@ -203,6 +206,132 @@ impl Nl2solSettings {
     }
 }
 
+/// A parameter study (Dakota 6.24 reference manual, each method's page; point order as
+/// Dakota evaluates them, docs/dakota-protocol.md §5).
+#[derive(Debug, Clone, PartialEq)]
+pub enum ParameterStudy {
+    /// `list_parameter_study list_of_points …`: the points as given, one per row.
+    List {
+        /// The points, each with one value per variable.
+        points: Vec<Vec<f64>>,
+    },
+    /// `vector_parameter_study`: `num_steps + 1` points from the initial point, along
+    /// `final_point − initial_point` in equal steps, or by `step_vector` per step.
+    Vector {
+        /// `final_point` or `step_vector`.
+        along: VectorSpec,
+        /// `num_steps`.
+        num_steps: usize,
+    },
+    /// `centered_parameter_study`: the initial point, then for each variable in turn the
+    /// points `x_i + k·step_i` for k = −s_i … −1, 1 … s_i.
+    Centered {
+        /// `step_vector`, one per variable.
+        step_vector: Vec<f64>,
+        /// `steps_per_variable` (alias `deltas_per_variable`), one per variable.
+        steps_per_variable: Vec<usize>,
+    },
+    /// `multidim_parameter_study partitions …`: the full grid over the bounds, `p_i + 1`
+    /// equally spaced values of variable i, the first variable varying fastest.
+    Multidim {
+        /// `partitions`, one per variable.
+        partitions: Vec<usize>,
+    },
+}
+
+/// How a vector parameter study moves.
+#[derive(Debug, Clone, PartialEq)]
+pub enum VectorSpec {
+    /// `final_point`: the last point.
+    FinalPoint(Vec<f64>),
+    /// `step_vector`: the step between points.
+    StepVector(Vec<f64>),
+}
+
+impl ParameterStudy {
+    /// The method keyword.
+    pub fn name(&self) -> &'static str {
+        match self {
+            ParameterStudy::List { .. } => "list_parameter_study",
+            ParameterStudy::Vector { .. } => "vector_parameter_study",
+            ParameterStudy::Centered { .. } => "centered_parameter_study",
+            ParameterStudy::Multidim { .. } => "multidim_parameter_study",
+        }
+    }
+
+    /// The points to evaluate, in Dakota's order, for variables `v` (initial point and
+    /// bounds from the deck; multidim needs finite bounds, which the parser checked).
+    pub fn points(&self, v: &ContinuousDesign) -> Vec<Vec<f64>> {
+        let x0 = &v.initial_point;
+        match self {
+            ParameterStudy::List { points } => points.clone(),
+            ParameterStudy::Vector { along, num_steps } => {
+                let step: Vec<f64> = match along {
+                    VectorSpec::FinalPoint(f) => f
+                        .iter()
+                        .zip(x0)
+                        .map(|(f, x)| (f - x) / *num_steps.max(&1) as f64)
+                        .collect(),
+                    VectorSpec::StepVector(s) => s.clone(),
+                };
+                (0..=*num_steps)
+                    .map(|k| {
+                        x0.iter()
+                            .zip(&step)
+                            .map(|(x, h)| x + k as f64 * h)
+                            .collect()
+                    })
+                    .collect()
+            }
+            ParameterStudy::Centered {
+                step_vector,
+                steps_per_variable,
+            } => {
+                let mut out = vec![x0.clone()];
+                for (i, (&h, &s)) in step_vector.iter().zip(steps_per_variable).enumerate() {
+                    let offsets = (1..=s)
+                        .rev()
+                        .map(|k| -(k as f64))
+                        .chain((1..=s).map(|k| k as f64));
+                    for k in offsets {
+                        let mut p = x0.clone();
+                        if let Some(xi) = p.get_mut(i) {
+                            *xi += k * h;
+                        }
+                        out.push(p);
+                    }
+                }
+                out
+            }
+            ParameterStudy::Multidim { partitions } => {
+                let axes: Vec<Vec<f64>> = partitions
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &p)| {
+                        let (l, u) = (v.lower_bounds[i], v.upper_bounds[i]);
+                        if p == 0 {
+                            return vec![l];
+                        }
+                        (0..=p).map(|k| l + k as f64 * (u - l) / p as f64).collect()
+                    })
+                    .collect();
+                let total: usize = axes.iter().map(Vec::len).product();
+                (0..total)
+                    .map(|mut flat| {
+                        axes.iter()
+                            .map(|a| {
+                                let v = a[flat % a.len()];
+                                flat /= a.len();
+                                v
+                            })
+                            .collect()
+                    })
+                    .collect()
+            }
+        }
+    }
+}
+
 /// `model single` block.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct SingleModel {
@@ -365,6 +494,9 @@ pub struct Interface {
     /// `analysis_drivers`, each a command line (split into words by quotes,
     /// never by a shell; see dakota.md section 1).
     pub analysis_drivers: Vec<String>,
+    /// `analysis_components`, in deck order; their number is a multiple of the number of
+    /// drivers, and driver k gets the k-th equal share (docs/dakota-protocol.md §3).
+    pub analysis_components: Vec<String>,
     /// `parameters_file`; `None` = temporary file.
     pub parameters_file: Option<String>,
     /// `results_file`; `None` = temporary file.
@@ -390,6 +522,16 @@ pub struct Interface {
 }
 
 impl Interface {
+    /// The analysis components of driver `k` (0-based): the k-th of equal consecutive shares
+    /// (docs/dakota-protocol.md §3).
+    pub fn components_of(&self, k: usize) -> &[String] {
+        let n = self.analysis_drivers.len().max(1);
+        let share = self.analysis_components.len() / n;
+        self.analysis_components
+            .get(k * share..(k + 1) * share)
+            .unwrap_or(&[])
+    }
+
     /// Whether file names are tagged with the evaluation number. Dakota
     /// enables tagging itself for concurrent evaluations with a named
     /// parameters or results file (dakota.md section 1, p16).
@@ -515,10 +657,23 @@ impl NumericalGradients {
 /// Gradient specification.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Gradients {
+    /// `no_gradients` (parameter studies).
+    None,
     /// `analytic_gradients`: the driver returns gradients.
     Analytic,
     /// `numerical_gradients`.
     Numerical(NumericalGradients),
+}
+
+/// The kind of responses a deck declares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ResponseKind {
+    /// `calibration_terms` (default labels `least_sq_term_i`).
+    CalibrationTerms,
+    /// `response_functions` (default labels `response_fn_i`).
+    ResponseFunctions,
+    /// `objective_functions` (default labels `obj_fn_i`).
+    ObjectiveFunctions,
 }
 
 /// `responses` block (`calibration_terms`, `no_hessians` required).
@@ -526,8 +681,11 @@ pub enum Gradients {
 pub struct CalibrationResponses {
     /// `id_responses`.
     pub id: Option<String>,
-    /// `calibration_terms`: number of values the driver returns.
+    /// `calibration_terms` (or `response_functions`, `objective_functions`): number of values
+    /// the driver returns.
     pub calibration_terms: usize,
+    /// Which of the three response kinds the deck declares.
+    pub kind: ResponseKind,
     /// Descriptors; default `least_sq_term_1`, ... (dakota.md section 2.5).
     pub descriptors: Vec<String>,
     /// `weights`, one per term.
