@@ -2,7 +2,7 @@
 //!
 //! The base configuration's `[dakota]` table maps Dakota descriptors onto config keys and lists
 //! the responses by position (Dakota's response labels change with `calibration_data_file`,
-//! dakota.md §2.1, so labels are never used to identify responses):
+//! docs/dakota-protocol.md §2.1, so labels are never used to identify responses):
 //! ```toml
 //! [dakota]
 //! variables = { zeta = "damping.zeta", xi = "lattice.stiffness_ratio", inertia = "lattice.inertia" }

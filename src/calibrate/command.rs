@@ -1,5 +1,5 @@
 //! Splitting an `analysis_drivers` string into a program and its arguments, exactly as Dakota
-//! 6.24 does (dakota.md §1: no shell; quotes group words; `$VAR` and `>` are plain text).
+//! 6.24 does (docs/dakota-protocol.md §1: no shell; quotes group words; `$VAR` and `>` are plain text).
 //!
 //! Dakota's `WorkdirHelper::tokenize_driver` uses `boost::escaped_list_separator` with escape
 //! character `\`, separators space and tab, and quote characters `"` and `'`:
@@ -70,7 +70,7 @@ mod tests {
         v.iter().map(|x| x.to_string()).collect()
     }
 
-    /// dakota.md §1, p20: the driver received exactly these words (before the two file names).
+    /// docs/dakota-protocol.md §1, p20: the driver received exactly these words (before the two file names).
     #[test]
     fn observed_p20_words() {
         let w = split_driver(r#"capture.py --flag "a b" $HOME > redir.txt"#).unwrap();

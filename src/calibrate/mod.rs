@@ -1,11 +1,17 @@
-//! # calibrate — `mlsm calibrate`: a drop-in for Dakota's NL2SOL on the same decks
+//! # calibrate — `mlsm calibrate`: a drop-in for Dakota's NL2SOL and parameter studies
+//!
+//! Parameter-study decks (`list_`, `vector_`, `centered_`, `multidim_parameter_study`) run
+//! their points in Dakota's order through the same evaluation machinery ([`run_study`],
+//! docs/dakota-protocol.md §6); every completed evaluation can be journaled and served again
+//! ([`restart`], §7).
 //!
 //! A deck ([`dakota::deck`](crate::dakota::deck)) becomes a bounded least-squares problem
 //! ([`Calibration`]) that [`optim`](crate::optim)'s trust-region Levenberg–Marquardt solves,
 //! each evaluation running the deck's analysis driver **exactly as Dakota 6.24's fork
-//! interface does** ([`runner`], dakota.md §1–§3): a standard-format parameters file (ASV 1
-//! for every function, DVV = all continuous variables, eval ids from 1, `0
-//! analysis_components`, `0 metadata`), the driver exec'd without a shell with the two file
+//! interface does** ([`runner`], docs/dakota-protocol.md §1–§3): a standard-format parameters file (ASV 1
+//! for every function, DVV = all continuous variables, eval ids from 1, the deck's
+//! `analysis_components` split between the drivers, `0 metadata`), the driver exec'd without
+//! a shell with the two file
 //! names appended, the results read by Dakota's rules, and `failure_capture`
 //! ([`problem`]). When the driver is this very `mlsm dakota`, it is evaluated in-process
 //! through [`Driver`](crate::driver::Driver) with the same text pipeline, so the numbers are
@@ -18,7 +24,7 @@
 //! (`experiment_variance_type 'scalar'`; 1 otherwise), `w` the `weights` (Dakota: "weights
 //! multiply the squared residuals", i.e. `Σ w r²`) and `s` the `primary_scales` under method
 //! `scaling`. Verified against Dakota 6.24 runs: two experiments with scalar variances and
-//! weights 1 1 1 4 (tabular values reproduced to its 10 printed digits) and dakota.md §4
+//! weights 1 1 1 4 (tabular values reproduced to its 10 printed digits) and docs/dakota-protocol.md §4
 //! (k03–k08). See [`ResidualTransform`].
 //!
 //! ## Settings

@@ -3,7 +3,7 @@
 //! evaluation ids, the evaluation cache, and `failure_capture`. Pure logic; the evaluator does
 //! the I/O.
 //!
-//! Rules followed (dakota.md §1, §3.4 and `fixtures/dakota/results-behaviour.md`):
+//! Rules followed (docs/dakota-protocol.md §1, §3.4 and `docs/dakota-protocol.md §3.5):
 //! * **eval ids** count from 1 in request order; a finite-difference batch gets consecutive ids
 //!   in column order; a repeated point (exact same variables) is not re-run ("Duplication
 //!   detected", p01, p09) but still consumes an id, as in Dakota's
@@ -20,8 +20,11 @@
 //!   - `continuation`: the same eval id is re-run at points halfway back toward the last
 //!     successful point, advancing again after each success; after 10 halvings `Interval
 //!     halving limit exceeded in continuation for evaluation N: aborting...` (f05, n03);
-//! * a driver that cannot be run, is killed by a signal, writes no results file or an
-//!   unreadable one **aborts whatever `failure_capture` says** (f12–f14, f25, f28, f29);
+//! * a driver that cannot be run, writes no results file or an unreadable one **aborts
+//!   whatever `failure_capture` says** (f12, f13, f28, f29); one killed by a signal is a
+//!   failure (the runner's departure from Dakota, docs/dakota-protocol.md §8);
+//! * with a restart journal, every completed evaluation is appended (and flushed) before it
+//!   counts, and `--read-restart` evaluations are served instead of run (§7).
 //! * the exit status of the driver is ignored (f10, f11).
 //!
 //! An abort cannot be expressed through the solver's interface, so from then on every
@@ -255,7 +258,7 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
         }
     }
 
-    /// The evaluation written to the parameters file for `x` (dakota.md §2.1: ASV 1 for every
+    /// The evaluation written to the parameters file for `x` (docs/dakota-protocol.md §2.1: ASV 1 for every
     /// function with NL2SOL and Dakota finite differences, DVV = all continuous variables,
     /// `0 analysis_components`, `0 metadata`).
     pub fn evaluation(&self, eval_id: usize, x: &[f64]) -> Evaluation {
@@ -756,7 +759,7 @@ responses
 
     fn no_events(_: &EvalEvent) {}
 
-    /// results-behaviour.md f05: good point (1, 2), failing target (3, 4): Dakota tried
+    /// docs/dakota-protocol.md §3.5 f05: good point (1, 2), failing target (3, 4): Dakota tried
     /// (2, 3), (1.5, 2.5), …, (1.00195, 2.00195) and aborted after 10 halvings.
     #[test]
     fn continuation_halves_ten_times_then_aborts() {

@@ -1,7 +1,7 @@
 //! The I/O side of `mlsm calibrate`: running the analysis driver as Dakota 6.24's fork
-//! interface does (dakota.md §1), or evaluating `mlsm dakota` in-process.
+//! interface does (docs/dakota-protocol.md §1), or evaluating `mlsm dakota` in-process.
 //!
-//! Fork rules followed (experiment ids from dakota.md):
+//! Fork rules followed (experiment ids from docs/dakota-protocol.md):
 //! * the driver string is split by [`split_driver`] (no shell, p20); a program starting with
 //!   `./` or `../` is made absolute relative to the launch directory (Dakota's
 //!   `resolve_driver_path`); the parameters and results file names are appended (p01);
@@ -15,7 +15,12 @@
 //!   suffix and their values are added (p04b);
 //! * a stale results file is deleted before the run unless `allow_existing_results` (s16b,
 //!   s16c); a missing results file aborts (s16); the exit status is ignored (f10); a driver that
-//!   cannot be started or is killed by a signal aborts (f14, f28, f29);
+//!   cannot be started aborts (f28, f29); a driver **killed by a signal is a failed
+//!   evaluation**, where Dakota aborts (f14; the departure is §8);
+//! * `analysis_components` are split between the drivers in equal shares, each tagged with its
+//!   driver string (§5); `batch [size N]` sends up to N evaluations in one parameters file
+//!   (ids `<batch>:<eval>`, tag = batch number) and reads one results file of `#`-separated
+//!   sets or a JSON array (§2.7);
 //! * files are deleted after each evaluation unless `file_save`; `file_save` without `file_tag`
 //!   renames them to `name.N` afterwards (p13, p13b); temporary names with `file_save` stay in
 //!   the temporary directory (p15b);
@@ -102,7 +107,7 @@ pub struct ForkSettings {
     /// Each analysis driver split into words.
     pub drivers: Vec<Vec<String>>,
     /// Each driver's `analysis_components`, tagged with the driver string as written (what
-    /// Dakota puts after `AC_i:`; docs/dakota-protocol.md §3).
+    /// Dakota puts after `AC_i:`; docs/dakota-protocol.md §5).
     pub components: Vec<Vec<AnalysisComponent>>,
     /// Deck line of `analysis_drivers`.
     pub driver_line: usize,
@@ -463,7 +468,7 @@ impl ForkEvaluator {
                 .map(|r| {
                     let mut e = for_driver(&r.evaluation, components);
                     if batch {
-                        // Dakota 6.24 batch ids: `<batch>:<eval>` (dakota.md §2.1).
+                        // Dakota 6.24 batch ids: `<batch>:<eval>` (docs/dakota-protocol.md §2.1).
                         e.eval_id = format!("{tag}:{}", r.eval_id);
                     }
                     e
@@ -515,7 +520,7 @@ impl ForkEvaluator {
                         // Dakota 6.24 aborts here whatever failure_capture says; the fallback
                         // counts a failed evaluation instead, so that a driver killed by a
                         // scheduler (srun, a time limit) gets failure_capture
-                        // (docs/dakota-protocol.md §4).
+                        // (docs/dakota-protocol.md §8).
                         eprintln!(
                             "mlsm calibrate: {what}: the driver `{}` was killed by signal \
                              {sig}: a failed evaluation (failure_capture applies)",
@@ -625,7 +630,7 @@ impl Evaluator for ForkEvaluator {
     }
 }
 
-/// The result sets of a batch results file (docs/dakota-protocol.md §6): standard sets
+/// The result sets of a batch results file (docs/dakota-protocol.md §2.7): standard sets
 /// separated by lines starting with `#`, or a JSON array of result objects; `n` expected.
 pub fn split_batch_results(
     text: &str,

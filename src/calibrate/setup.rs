@@ -117,7 +117,7 @@ pub struct Calibration {
     pub bounds: Bounds,
     /// Solver settings mapped from the NL2SOL keywords (see [`solver_settings`]).
     pub settings: Settings,
-    /// Response labels as Dakota sends them to the driver (dakota.md §2.1: with a
+    /// Response labels as Dakota sends them to the driver (docs/dakota-protocol.md §2.1: with a
     /// one-experiment data file each label gets a `_1` suffix).
     pub function_labels: Vec<String>,
     /// Calibration-term descriptors as written in the deck (for output).
@@ -581,7 +581,7 @@ responses
 ";
 
     /// Defaults are Dakota's (NL2SOLLeastSq.cpp with function_precision 1e-10): XCTOL
-    /// √1e-10 = 1e-5, XFTOL 100·1e-10 = 1e-8 (the values NL2SOL echoes, dakota.md §4), except the
+    /// √1e-10 = 1e-5, XFTOL 100·1e-10 = 1e-8 (the values NL2SOL echoes, docs/dakota-protocol.md §4), except the
     /// two documented departures, each reported as a note: RFCTOL is NL2SOL's own 1e-10 (Dakota:
     /// 1e-4) and the FD step 1e-7 (Dakota: 1e-3).
     #[test]

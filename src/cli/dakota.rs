@@ -1,7 +1,7 @@
 //! `mlsm dakota`: the Dakota analysis driver, and `mlsm dakota inspect`.
 //!
 //! Dakota runs the driver string with the parameters and results file names appended
-//! (dakota.md §1), so the two paths are the last two arguments; `DAKOTA_PARAMETERS_FILE` and
+//! (docs/dakota-protocol.md §1), so the two paths are the last two arguments; `DAKOTA_PARAMETERS_FILE` and
 //! `DAKOTA_RESULTS_FILE` are the fallback. Dakota ignores the exit code, so the contract is the
 //! results file: written atomically on success (and `FAIL` on a physical failure); not written
 //! at all on a setup error, which exits 1 with the reason on stderr.

@@ -3,7 +3,7 @@
 //! Dakota reads a standard-format results file through a `std::istream` with
 //! `>> std::string`, `>> char`, `tellg`/`seekg`, and converts tokens with
 //! `std::stod` (function values, metadata) or `std::atof` (gradient and Hessian
-//! entries).  The observable differences matter (dakota.md §3.1):
+//! entries).  The observable differences matter (docs/dakota-protocol.md §3.1):
 //!
 //! * `stod` throws `std::out_of_range` on overflow **and** on underflow to a
 //!   subnormal or zero (`1e999`, `1e-310`, `1e-400`: Dakota aborts, rc 134,
@@ -273,7 +273,7 @@ pub(crate) fn stod(s: &[u8]) -> Stod {
 }
 
 /// Dakota's `isfloat` test for a function-value token, reconstructed from the
-/// observed behaviour (dakota.md §3.1, s06–s25): an optional sign, a decimal
+/// observed behaviour (docs/dakota-protocol.md §3.1, s06–s25): an optional sign, a decimal
 /// mantissa (`1`, `1.`, `1.5`, `.5`), an optional exponent introduced by
 /// `e`, `E`, `d` or `D`; or `inf`/`infinity` with optional sign; or an
 /// unsigned `nan` (any case).  Rejected: `-nan`, `1,5`, `0x1.8p0`, `1_000`,

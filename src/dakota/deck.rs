@@ -31,7 +31,7 @@
 //!   `speculative`, `scaling`, `model_pointer`, plus `id_method`, `output`,
 //!   `final_solutions` (the nspec list for nl2sol). Other method names are
 //!   errors; any other word is a [`DeckWarning`] (Dakota 6.24 silently
-//!   switches methods on some of them, dakota.md section 4).
+//!   switches methods on some of them, docs/dakota-protocol.md §4).
 //! - `model single` with pointers (optional block).
 //! - `variables`: `continuous_design N` with `initial_point`,
 //!   `lower_bounds`, `upper_bounds`, `descriptors`, `scale_types`, `scales`;

@@ -2,7 +2,7 @@
 //!
 //! serde_json's default number parser may be off by one ulp (its exact mode
 //! needs the `float_roundtrip` feature), but Dakota's JSON parameters files
-//! carry shortest round-trip doubles (dakota.md §2.3) that must be read back
+//! carry shortest round-trip doubles (docs/dakota-protocol.md §2.3) that must be read back
 //! bit for bit.  This reader keeps each number's text and converts it with
 //! Rust's correctly rounded `str::parse::<f64>`.  Objects keep their key order;
 //! a repeated key resolves to its last value.  Nesting is limited to 128

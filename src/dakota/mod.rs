@@ -1,12 +1,12 @@
 //! # dakota: the Dakota 6.24 fork-interface file protocol (pure text in, text out)
 //!
-//! Dakota runs a driver as `driver <params> <results>` (dakota.md §1); the
+//! Dakota runs a driver as `driver <params> <results>` (docs/dakota-protocol.md §1); the
 //! driver reads the parameters file, computes exactly what the active set
 //! vector asks for, and writes the results file.  This module implements both
 //! file formats as pure functions on strings; the CLI does the file I/O and
 //! atomic writes.
 //!
-//! * [`params`]: parameters files in the three formats of dakota.md §2
+//! * [`params`]: parameters files in the three formats of docs/dakota-protocol.md §2
 //!   (standard, aprepro, JSON; batch files of several evaluations), parsed
 //!   into [`Evaluation`]s with typed variables, ASV, DVV, analysis components,
 //!   string eval ids and metadata labels; and written back byte-for-byte in
@@ -16,7 +16,7 @@
 //! * [`results`]: results files written so Dakota accepts them
 //!   ([`write_results`], [`write_fail`], [`write_results_batch`]) and read by
 //!   Dakota 6.24's exact rules ([`read_results`]), reproducing every row of
-//!   `fixtures/dakota/results-behaviour.md` that concerns file contents.
+//!   `docs/dakota-protocol.md §3.5 that concerns file contents.
 //!
 //! Protocol facts the code relies on, with their evidence ids:
 //! * ASV bit 1 value, bit 2 gradient, bit 4 Hessian; write exactly what is

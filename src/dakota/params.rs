@@ -1,5 +1,5 @@
 //! Dakota parameters files: parsing (standard, aprepro, JSON, batch) and
-//! writing, following dakota.md §2.
+//! writing, following docs/dakota-protocol.md §2.
 //!
 //! # Formats
 //!
@@ -68,7 +68,7 @@ impl fmt::Display for ParamsFormat {
     }
 }
 
-/// A variable's value with its type (dakota.md §2.3: reals, integers, strings).
+/// A variable's value with its type (docs/dakota-protocol.md §2.3: reals, integers, strings).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "type", content = "value", rename_all = "lowercase")]
 pub enum VarValue {
@@ -104,7 +104,7 @@ pub struct Variable {
     pub value: VarValue,
 }
 
-/// One response function and its active-set request (dakota.md §2.6).
+/// One response function and its active-set request (docs/dakota-protocol.md §2.6).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct FunctionRequest {
     /// Response label as Dakota sent it (label churn: use positions, §2.1).
@@ -129,7 +129,7 @@ impl FunctionRequest {
 }
 
 /// A derivative variable: the 1-based position of a continuous variable in
-/// the variables list (dakota.md §2.4).
+/// the variables list (docs/dakota-protocol.md §2.4).
 #[derive(Debug, Clone, PartialEq, Eq, Serialize)]
 pub struct DerivativeVariable {
     /// 1-based index into [`Evaluation::variables`].

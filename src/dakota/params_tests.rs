@@ -1,5 +1,5 @@
 //! Parameters-file tests against the verbatim files Dakota 6.24 wrote
-//! (`tests/data/dakota-params/`, INDEX.md) and the rules of dakota.md §2.
+//! (`tests/data/dakota-params/`, INDEX.md) and the rules of docs/dakota-protocol.md §2.
 
 use super::cnum::pad_left_bytes;
 use super::params::*;
@@ -113,7 +113,7 @@ fn fd_and_vendor_points_keep_16_digits() {
 
 #[test]
 fn asv_codes_as_sent() {
-    // dakota.md §2.6: p05 → 3, p06 → 7 / 1 / 2, p06b → 5 / 4, p07 → 1 2 / 1 0, p08 → 3 3.
+    // docs/dakota-protocol.md §2.6: p05 → 3, p06 → 7 / 1 / 2, p06b → 5 / 4, p07 → 1 2 / 1 0, p08 → 3 3.
     let cases: [(&str, &[u8]); 9] = [
         ("standard_nl2sol_analytic_grad_asv3.in", &[3, 3]),
         ("standard_newton_eval1_asv7.in", &[7]),
@@ -380,12 +380,12 @@ fn json_eval_id_is_a_string_and_types_are_kept() {
     assert_eq!(e.asv(0), Some(7));
 }
 
-/// A standard line as dakota.md §2.1 describes it.
+/// A standard line as docs/dakota-protocol.md §2.1 describes it.
 fn std_line(value: &str, tag: &str) -> String {
     format!("{} {tag}\n", pad_left_bytes(value, 43))
 }
 
-/// The odd descriptors of dakota.md §2.5 (standard_odd_descriptors.in is not
+/// The odd descriptors of docs/dakota-protocol.md §2.5 (standard_odd_descriptors.in is not
 /// in the corpus, so the file is assembled by the documented line rule).
 const ODD: [&str; 10] = [
     "a:b", "x=1", "{x}", "x\"q", "x#1", "T[K]", "ünï", "x,y", "-x", "a/b\\c",

@@ -1,6 +1,6 @@
 //! Dakota results files: writing them so Dakota 6.24 accepts them, and reading
-//! any driver's results file exactly the way Dakota 6.24 would (dakota.md §3,
-//! fixtures/dakota/results-behaviour.md).
+//! any driver's results file exactly the way Dakota 6.24 would (docs/dakota-protocol.md §3,
+//! docs/dakota-protocol.md §3.5).
 //!
 //! # Writing
 //!
@@ -85,7 +85,7 @@ pub struct FunctionResponse {
     pub hessian: Option<Vec<Vec<f64>>>,
 }
 
-/// One metadata value (dakota.md §2.1 `MD_i`, m01).
+/// One metadata value (docs/dakota-protocol.md §2.1 `MD_i`, m01).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MetadataValue {
     /// Metadata label (e.g. `cost`).
@@ -540,7 +540,7 @@ pub enum BatchEntry<'a> {
     Fail,
 }
 
-/// Writes a batch results file (dakota.md §2.7): standard sets separated by a
+/// Writes a batch results file (docs/dakota-protocol.md §2.7): standard sets separated by a
 /// `#` line, or a JSON array.  A failure inside a standard batch is an error
 /// because it aborts Dakota (b01); in JSON it is `{"fail": true}` (b04).
 pub fn write_results_batch(

@@ -1,5 +1,5 @@
 //! Results-file tests.  Reading: one test per row of
-//! `fixtures/dakota/results-behaviour.md` that concerns file contents, named
+//! `docs/dakota-protocol.md §3.5 that concerns file contents, named
 //! after the row; each asserts Dakota 6.24's recorded reaction (accepted
 //! values, or the exact message Dakota printed after "Error(s) encountered
 //! reading results file results.out for Evaluation N:").  The canned file of

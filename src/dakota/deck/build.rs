@@ -196,7 +196,7 @@ fn len1<T: Clone>(n: &Node, v: &[T], len: usize, what: &str) -> R<Vec<T>> {
     }
 }
 
-/// Dakota's descriptor rules (dakota.md section 2.5).
+/// Dakota's descriptor rules (docs/dakota-protocol.md §2.5).
 fn check_descriptors(n: &Node, d: &[String], kind: &str) -> R<()> {
     for (i, s) in d.iter().enumerate() {
         if s.is_empty() {
@@ -1047,7 +1047,7 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
         None => Vec::new(),
         Some(ac) => {
             let v = strs(ac)?.to_vec();
-            // Dakota 6.24's message (docs/dakota-protocol.md §3).
+            // Dakota 6.24's message (docs/dakota-protocol.md §5).
             if v.len() % analysis_drivers.len().max(1) != 0 {
                 return Err(err(
                     DeckErrorKind::CountMismatch,

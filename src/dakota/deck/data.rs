@@ -1,7 +1,7 @@
 //! Calibration data files (`calibration_data_file` / `scalar_data_file`).
 //!
 //! Layout per experiment row (Dakota reference manual,
-//! `responses calibration_terms calibration_data_file`; dakota.md section 4,
+//! `responses calibration_terms calibration_data_file`; docs/dakota-protocol.md §4,
 //! experiments k03, k04, k07):
 //! `[exp_id] y_1 .. y_N [σ²_t for every term t with variance type 'scalar']`.
 //! `annotated` files start with one header line (e.g. `%exp_id y1 y2`) and

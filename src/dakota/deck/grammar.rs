@@ -866,7 +866,7 @@ fn children_of(arena: &[Slot], idx: usize, block: &'static BlockSpec) -> &'stati
 }
 
 /// Keywords that make Dakota 6.24 silently switch away from NL2SOL
-/// (dakota.md section 4) get a stronger warning.
+/// (docs/dakota-protocol.md §4) get a stronger warning.
 fn method_switch_note(lower: &str) -> &'static str {
     match lower {
         "gradient_tolerance" | "max_step" => {

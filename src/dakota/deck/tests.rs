@@ -285,7 +285,7 @@ fn k04_calibration_data_block_annotated() {
     assert_eq!(spec.line, line_of(&text, "scalar_data_file"));
     assert_eq!(spec.format, DataFileFormat::ANNOTATED);
     assert_eq!(spec.num_experiments, 1);
-    // The same data as k03, so Dakota gave the same answer (dakota.md k04).
+    // The same data as k03, so Dakota gave the same answer (docs/dakota-protocol.md k04).
     let data = d
         .responses
         .parse_data(&corpus("data/k04_exp_annot.dat"))

@@ -207,7 +207,7 @@ impl Nl2solSettings {
 }
 
 /// A parameter study (Dakota 6.24 reference manual, each method's page; point order as
-/// Dakota evaluates them, docs/dakota-protocol.md §5).
+/// Dakota evaluates them, docs/dakota-protocol.md §6).
 #[derive(Debug, Clone, PartialEq)]
 pub enum ParameterStudy {
     /// `list_parameter_study list_of_points …`: the points as given, one per row.
@@ -492,10 +492,10 @@ pub struct Interface {
     /// `id_interface`.
     pub id: Option<String>,
     /// `analysis_drivers`, each a command line (split into words by quotes,
-    /// never by a shell; see dakota.md section 1).
+    /// never by a shell; see docs/dakota-protocol.md §1).
     pub analysis_drivers: Vec<String>,
     /// `analysis_components`, in deck order; their number is a multiple of the number of
-    /// drivers, and driver k gets the k-th equal share (docs/dakota-protocol.md §3).
+    /// drivers, and driver k gets the k-th equal share (docs/dakota-protocol.md §5).
     pub analysis_components: Vec<String>,
     /// `parameters_file`; `None` = temporary file.
     pub parameters_file: Option<String>,
@@ -523,7 +523,7 @@ pub struct Interface {
 
 impl Interface {
     /// The analysis components of driver `k` (0-based): the k-th of equal consecutive shares
-    /// (docs/dakota-protocol.md §3).
+    /// (docs/dakota-protocol.md §5).
     pub fn components_of(&self, k: usize) -> &[String] {
         let n = self.analysis_drivers.len().max(1);
         let share = self.analysis_components.len() / n;
@@ -534,7 +534,7 @@ impl Interface {
 
     /// Whether file names are tagged with the evaluation number. Dakota
     /// enables tagging itself for concurrent evaluations with a named
-    /// parameters or results file (dakota.md section 1, p16).
+    /// parameters or results file (docs/dakota-protocol.md §1, p16).
     pub fn effective_file_tag(&self) -> bool {
         self.file_tag || self.auto_file_tag()
     }
@@ -686,7 +686,7 @@ pub struct CalibrationResponses {
     pub calibration_terms: usize,
     /// Which of the three response kinds the deck declares.
     pub kind: ResponseKind,
-    /// Descriptors; default `least_sq_term_1`, ... (dakota.md section 2.5).
+    /// Descriptors; default `least_sq_term_1`, ... (docs/dakota-protocol.md §2.5).
     pub descriptors: Vec<String>,
     /// `weights`, one per term.
     pub weights: Option<Vec<f64>>,
