@@ -127,14 +127,7 @@ pub fn run_study<E: Evaluator + ?Sized>(
     on_event: &(dyn Fn(&EvalEvent) + Sync),
     restart: Restart<'_>,
 ) -> ProblemLog {
-    let problem = Problem::new(
-        cal,
-        evaluator,
-        deck.interface.failure_capture.clone(),
-        !deck.interface.deactivate.evaluation_cache,
-        on_event,
-    )
-    .with_restart(restart);
+    let problem = Problem::for_deck(cal, deck, evaluator, on_event, restart);
     for group in study.points(&deck.variables).chunks(chunk.max(1)) {
         problem.evaluate_points(group);
         if problem.aborted().is_some() {
@@ -164,14 +157,7 @@ pub fn solve<E: Evaluator + ?Sized>(
         message: e.to_string(),
     };
     Solver::new(cal.settings.clone()).map_err(bad_settings)?;
-    let problem = Problem::new(
-        cal,
-        evaluator,
-        deck.interface.failure_capture.clone(),
-        !deck.interface.deactivate.evaluation_cache,
-        on_event,
-    )
-    .with_restart(restart);
+    let problem = Problem::for_deck(cal, deck, evaluator, on_event, restart);
     let mut iterates: Vec<Iterate> = Vec::new();
     let mut start = cal.initial_point.clone();
     let (mut used_iterations, mut used_evaluations) = (0usize, 0usize);

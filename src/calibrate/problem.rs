@@ -265,6 +265,25 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
         build_evaluation(self.cal, eval_id, x)
     }
 
+    /// The problem of `deck` (its `failure_capture` and evaluation cache), serving and
+    /// journaling as `restart` says.
+    pub fn for_deck(
+        cal: &'a Calibration,
+        deck: &crate::dakota::deck::CalibrationDeck,
+        evaluator: &'a E,
+        on_event: &'a (dyn Fn(&EvalEvent) + Sync),
+        restart: Restart<'a>,
+    ) -> Self {
+        Problem::new(
+            cal,
+            evaluator,
+            deck.interface.failure_capture.clone(),
+            !deck.interface.deactivate.evaluation_cache,
+            on_event,
+        )
+        .with_restart(restart)
+    }
+
     /// Serve and journal evaluations as `restart` says.
     pub fn with_restart(self, restart: Restart<'a>) -> Self {
         Problem { restart, ..self }
@@ -567,12 +586,7 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
                     if self.restart.rejournal_served {
                         self.journal(&mut st, id, x, raw.as_deref());
                     }
-                    if let Some(v) = &raw {
-                        st.seen.entry(key(x)).or_insert_with(|| (id, v.clone()));
-                        if v.iter().all(|f| f.is_finite()) {
-                            st.last_good = Some(x.to_vec());
-                        }
-                    }
+                    remember(&mut st, id, x, raw.as_deref());
                     (id, raw, false)
                 }
                 Slot::Run(k) => {
@@ -593,12 +607,7 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
                     if raw.is_some() || captured_abort {
                         self.journal(&mut st, id, x, raw.as_deref());
                     }
-                    if let Some(v) = &raw {
-                        st.seen.entry(key(x)).or_insert_with(|| (id, v.clone()));
-                        if v.iter().all(|f| f.is_finite()) {
-                            st.last_good = Some(x.to_vec());
-                        }
-                    }
+                    remember(&mut st, id, x, raw.as_deref());
                     (id, raw, false)
                 }
             };
@@ -629,6 +638,17 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
             });
         }
         results
+    }
+}
+
+/// Put a completed evaluation's values in the cache; finite values also become the last
+/// good point (continuation steps back toward it).
+fn remember(st: &mut State, id: usize, x: &[f64], raw: Option<&[f64]>) {
+    if let Some(v) = raw {
+        st.seen.entry(key(x)).or_insert_with(|| (id, v.to_vec()));
+        if v.iter().all(|f| f.is_finite()) {
+            st.last_good = Some(x.to_vec());
+        }
     }
 }
 

@@ -195,8 +195,11 @@ pub fn point_key(x: &[f64]) -> Vec<u64> {
 /// restart serves the first match).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Served {
-    map: BTreeMap<(Vec<u64>, Vec<u8>), Option<Vec<f64>>>,
+    map: BTreeMap<ServedKey, Option<Vec<f64>>>,
 }
+
+/// A point's exact key and the ASV it was evaluated with.
+type ServedKey = (Vec<u64>, Vec<u8>);
 
 impl Served {
     /// From the records of a journal.

@@ -399,9 +399,7 @@ impl ForkEvaluator {
                 Err(m) => return all(DriverOutcome::Abort(m)),
             },
         };
-        let outcomes = self
-            .run_in(reqs, tag, batch, &dir)
-            .unwrap_or_else(|abort| all(abort));
+        let outcomes = self.run_in(reqs, tag, batch, &dir).unwrap_or_else(all);
         if created
             && !self
                 .s

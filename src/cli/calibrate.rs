@@ -1,4 +1,9 @@
-//! `mlsm calibrate [DECK.in] [--solver auto|builtin|dakota] [--json FILE]`.
+//! `mlsm calibrate [DECK.in] [--solver auto|builtin|dakota] [--json FILE] [--write-restart
+//! FILE] [--read-restart FILE]` (alias `mlsm study`).
+//!
+//! Parameter-study decks run the same way; the built-in fallback journals every completed
+//! evaluation (default `mlsm.rst.jsonl` in the deck's directory) and `--read-restart` serves
+//! journaled evaluations (docs/dakota-protocol.md §7). The real Dakota is `$DAKOTA` when set.
 //!
 //! Runs a Dakota NL2SOL calibration deck in the deck's directory (decks are run from their
 //! directory, so relative file names in them resolve there), with the real Dakota when one is

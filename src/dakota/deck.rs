@@ -24,7 +24,11 @@
 //!   `annotated|freeform|custom_annotated`], `output_precision`,
 //!   `top_method_pointer`, `output_file`, `error_file`, `write_restart`,
 //!   `check`; `graphics` is ignored with a warning.
-//! - `method`: `nl2sol` with `function_precision`, `absolute_conv_tol`,
+//! - `method`: `list_parameter_study list_of_points`, `vector_parameter_study`
+//!   (`final_point` or `step_vector`, `num_steps`), `centered_parameter_study`
+//!   (`step_vector`, `steps_per_variable`), `multidim_parameter_study partitions`
+//!   ([`ParameterStudy`], with `response_functions`/`objective_functions` or
+//!   `calibration_terms` and `no_gradients`); or `nl2sol` with `function_precision`, `absolute_conv_tol`,
 //!   `x_conv_tol`, `singular_conv_tol`, `singular_radius`, `false_conv_tol`,
 //!   `initial_trust_radius`, `covariance`, `regression_diagnostics`,
 //!   `convergence_tolerance`, `max_iterations`, `max_function_evaluations`,
@@ -36,7 +40,7 @@
 //! - `variables`: `continuous_design N` with `initial_point`,
 //!   `lower_bounds`, `upper_bounds`, `descriptors`, `scale_types`, `scales`;
 //!   `id_variables`.
-//! - `interface`: `analysis_drivers`, `fork` (assumed with a warning when
+//! - `interface`: `analysis_drivers`, `analysis_components`, `fork` (assumed with a warning when
 //!   absent; `system`, `direct` etc. are errors), `parameters_file`,
 //!   `results_file`, `file_tag`, `file_save`, `parameters_format
 //!   standard|aprepro|json`, `results_format standard [labeled]|json`,
