@@ -285,7 +285,7 @@ fn k04_calibration_data_block_annotated() {
     assert_eq!(spec.line, line_of(&text, "scalar_data_file"));
     assert_eq!(spec.format, DataFileFormat::ANNOTATED);
     assert_eq!(spec.num_experiments, 1);
-    // The same data as k03, so Dakota gave the same answer (dakota.md k04).
+    // The same data as k03, so Dakota gave the same answer (docs/dakota-protocol.md k04).
     let data = d
         .responses
         .parse_data(&corpus("data/k04_exp_annot.dat"))
@@ -416,6 +416,7 @@ fn full_interface_every_option_and_pointers() {
         Interface {
             id: Some("I1".into()),
             analysis_drivers: vec!["mlsm dakota --config base.toml".into(), "post.sh".into()],
+            analysis_components: Vec::new(),
             parameters_file: Some("params.json".into()),
             results_file: Some("results.json".into()),
             file_tag: true,
@@ -745,7 +746,7 @@ const BAD: &[(&str, DeckErrorKind, &str, &str, &str)] = {
             Unsupported,
             "optpp_g_newton",
             "optpp_g_newton",
-            "runs only `nl2sol`",
+            "runs `nl2sol` and the list, vector",
         ),
         (
             "no_method_name",
