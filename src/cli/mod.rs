@@ -112,17 +112,37 @@ impl ConfigSource {
 /// Thread-count options shared by the commands that compute.
 #[derive(Args, Debug, Clone)]
 pub struct ThreadArgs {
-    /// Worker threads (default: all cores). Results do not depend on it.
+    /// Worker threads (default: SLURM_CPUS_PER_TASK inside a Slurm job that sets it, else all
+    /// cores). Results do not depend on it.
     #[arg(long, env = "MLSM_THREADS")]
     pub threads: Option<usize>,
 }
 
+/// The environment variable Slurm sets in a job or job step started with `--cpus-per-task`.
+pub const SLURM_CPUS_PER_TASK: &str = "SLURM_CPUS_PER_TASK";
+
+/// The worker thread count: `--threads`, else `MLSM_THREADS` (both arrive as `flag`, clap
+/// reads the variable), else Slurm's `SLURM_CPUS_PER_TASK`, else `None` (all cores).
+fn thread_count(flag: Option<usize>, slurm_cpus: Option<&str>) -> Result<Option<usize>> {
+    match (flag, slurm_cpus) {
+        (Some(0), _) => Err(InputError("--threads / MLSM_THREADS must be ≥ 1".into()).into()),
+        (Some(n), _) => Ok(Some(n)),
+        (None, None) => Ok(None),
+        (None, Some(text)) => match text.trim().parse::<usize>() {
+            Ok(n) if n >= 1 => Ok(Some(n)),
+            _ => Err(InputError(format!(
+                "{SLURM_CPUS_PER_TASK} = {text:?}: must be a whole number ≥ 1 (Slurm sets it from \
+                 --cpus-per-task; --threads or MLSM_THREADS override it)"
+            ))
+            .into()),
+        },
+    }
+}
+
 impl ThreadArgs {
     pub fn install(&self) -> Result<()> {
-        if let Some(n) = self.threads {
-            if n == 0 {
-                return Err(InputError("--threads / MLSM_THREADS must be ≥ 1".into()).into());
-            }
+        let slurm = std::env::var(SLURM_CPUS_PER_TASK).ok();
+        if let Some(n) = thread_count(self.threads, slurm.as_deref())? {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build_global()
@@ -218,4 +238,34 @@ fn config_cmd(a: ConfigArgs) -> Result<()> {
     }
     emit(config::preset_text(&a.preset).map_err(input)?)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn thread_count_precedence() {
+        assert_eq!(thread_count(None, None).unwrap(), None);
+        assert_eq!(thread_count(None, Some("3")).unwrap(), Some(3));
+        assert_eq!(thread_count(None, Some(" 2\n")).unwrap(), Some(2));
+        // --threads / MLSM_THREADS win over Slurm's value, even an unusable one.
+        assert_eq!(thread_count(Some(1), Some("4")).unwrap(), Some(1));
+        assert_eq!(thread_count(Some(2), Some("x")).unwrap(), Some(2));
+    }
+
+    #[test]
+    fn thread_count_rejects_zero_and_garbage() {
+        let e = thread_count(Some(0), None).unwrap_err().to_string();
+        assert!(e.contains("must be ≥ 1"), "{e}");
+        for bad in ["0", "", "two", "-1", "1.5"] {
+            let e = thread_count(None, Some(bad)).unwrap_err();
+            assert!(e.downcast_ref::<InputError>().is_some());
+            let e = e.to_string();
+            assert!(
+                e.contains("SLURM_CPUS_PER_TASK") && e.contains("≥ 1"),
+                "{e}"
+            );
+        }
+    }
 }
