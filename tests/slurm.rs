@@ -444,7 +444,7 @@ fn scheduler_down_stops_with_a_clear_error() {
             "{who}: the run succeeded without a controller"
         );
         assert!(
-            err.contains("slurm-eval: `srun --quiet -n1 -c1 -J mlsm-eval mlsm dakota --config ci_copper.toml")
+            err.contains("slurm-eval: `srun --quiet -N1 -n1 -c1 -J mlsm-eval mlsm dakota --config ci_copper.toml")
                 && err.contains("Slurm's controller does not answer"),
             "{who}: {err}"
         );
