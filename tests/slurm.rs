@@ -104,6 +104,16 @@ fn require_dakota(test: &str) -> Option<PathBuf> {
     }
 }
 
+/// The solvers a test runs under: the built-in (`None`) always, the real Dakota when installed
+/// (required when `MLSM_REQUIRE_DAKOTA=1`), each with the name messages use.
+fn solvers(test: &str) -> Vec<(Option<PathBuf>, &'static str)> {
+    let mut v = vec![(None, "built-in")];
+    if let Some(d) = require_dakota(test) {
+        v.push((Some(d), "Dakota"));
+    }
+    v
+}
+
 /// Run to completion, or kill it after `limit` and fail: a hang must not hang the suite.
 fn run_with_deadline(mut cmd: Command, dir: &Path, tag: &str, limit: Duration) -> (Output, f64) {
     let out_path = dir.join(format!("{tag}.stdout"));
@@ -199,17 +209,8 @@ fn slurm_deck_tabular_equals_the_serial_runs() {
     let Some(conf) = require_slurm(test) else {
         return;
     };
-    let dakota = require_dakota(test);
-    let mut solvers: Vec<Option<&Path>> = vec![None];
-    if let Some(d) = &dakota {
-        solvers.push(Some(d.as_path()));
-    }
-    for solver in solvers {
-        let who = if solver.is_some() {
-            "Dakota"
-        } else {
-            "built-in"
-        };
+    for (solver, who) in solvers(test) {
+        let solver = solver.as_deref();
         let dir = ci_case(3);
         let (serial, ts) = solve(solver, dir.path(), "ci_copper_nl2sol.in", &conf, 600);
         assert!(serial.status.success(), "{who} serial: {}", stderr(&serial));
@@ -320,6 +321,24 @@ fn first_response(dir: &Path) -> f64 {
     w.last().unwrap().parse().unwrap()
 }
 
+/// The fault deck's run went on after evaluation 1 was killed: `slurm-eval` said so, the
+/// recovered 99 is evaluation 1's value, and Dakota reported the capture.
+fn assert_recovered(o: &Output, dir: &Path, who: &str) {
+    let err = stderr(o);
+    assert!(o.status.success(), "{who}: {err}");
+    assert!(
+        err.contains("slurm-eval: the Slurm job step was killed by signal"),
+        "{who}: {err}"
+    );
+    assert_eq!(first_response(dir), 99.0, "{who}");
+    if who == "Dakota" {
+        let out = String::from_utf8_lossy(&o.stdout);
+        let captured =
+            "Failure captured: recovering with specified function values for evaluation 1.";
+        assert!(out.contains(captured), "{out}");
+    }
+}
+
 /// Issue 15, point 4: a job step cancelled with `scancel` ends as a failed evaluation under
 /// both solvers: `slurm-eval` writes `FAIL`, the deck's `failure_capture recover 99` gives
 /// evaluation 1 the value 99 (the true residual there is −3), and the study goes on to the end.
@@ -329,66 +348,34 @@ fn scancel_makes_a_failed_evaluation() {
     let Some(conf) = require_slurm(test) else {
         return;
     };
-    let dakota = require_dakota(test);
-    let mut solvers: Vec<Option<&Path>> = vec![None];
-    if let Some(d) = &dakota {
-        solvers.push(Some(d.as_path()));
-    }
-    for solver in solvers {
-        let who = if solver.is_some() {
-            "Dakota"
-        } else {
-            "built-in"
-        };
+    for (solver, who) in solvers(test) {
         let name = format!("mlsm-test-{}-scancel-{who}", std::process::id());
         let dir = fault_case(&name, "");
-        let (o, secs) = run_fault(solver, dir.path(), &conf, Some(&name), 300);
-        let err = stderr(&o);
-        assert!(o.status.success(), "{who}: {err}");
-        assert!(
-            err.contains("slurm-eval: the Slurm job step was killed by signal"),
-            "{who}: {err}"
-        );
-        assert_eq!(first_response(dir.path()), 99.0, "{who}");
-        if solver.is_some() {
-            let out = String::from_utf8_lossy(&o.stdout);
-            assert!(
-                out.contains(
-                    "Failure captured: recovering with specified function values for evaluation 1."
-                ),
-                "{out}"
-            );
-        }
+        let (o, secs) = run_fault(solver.as_deref(), dir.path(), &conf, Some(&name), 300);
+        assert_recovered(&o, dir.path(), who);
         println!("{who}: scancel'ed evaluation recovered, run {secs:.1} s");
     }
 }
 
 /// Issue 15, point 4: a job step over its time limit (`srun -t 1`: Slurm's limits are whole
 /// minutes, enforced on its next check) ends as a failed evaluation, here under the real
-/// Dakota when it is installed (the built-in solver otherwise).
+/// Dakota when it is installed (the built-in solver otherwise: one minute's wait is enough).
 #[test]
 fn time_limit_makes_a_failed_evaluation() {
     let test = "time_limit_makes_a_failed_evaluation";
     let Some(conf) = require_slurm(test) else {
         return;
     };
-    let dakota = require_dakota(test);
-    let who = if dakota.is_some() {
-        "Dakota"
-    } else {
-        "built-in"
-    };
+    let (solver, who) = solvers(test).pop().unwrap();
     let name = format!("mlsm-test-{}-timelimit", std::process::id());
     let dir = fault_case(&name, " -t 1");
-    let (o, secs) = run_fault(dakota.as_deref(), dir.path(), &conf, None, 400);
-    let err = stderr(&o);
-    assert!(o.status.success(), "{who}: {err}");
-    assert!(err.contains("DUE TO TIME LIMIT"), "{who}: {err}");
+    let (o, secs) = run_fault(solver.as_deref(), dir.path(), &conf, None, 400);
+    assert_recovered(&o, dir.path(), who);
     assert!(
-        err.contains("slurm-eval: the Slurm job step was killed by signal"),
-        "{who}: {err}"
+        stderr(&o).contains("DUE TO TIME LIMIT"),
+        "{who}: {}",
+        stderr(&o)
     );
-    assert_eq!(first_response(dir.path()), 99.0, "{who}");
     assert!(
         secs >= 60.0,
         "killed after {secs} s, before its 1-minute limit"
@@ -405,23 +392,14 @@ fn scheduler_down_stops_with_a_clear_error() {
     let Some(conf) = require_slurm(test) else {
         return;
     };
-    let dakota = require_dakota(test);
-    let mut solvers: Vec<Option<&Path>> = vec![None];
-    if let Some(d) = &dakota {
-        solvers.push(Some(d.as_path()));
-    }
     // A port that was free a moment ago.
     let port = std::net::TcpListener::bind("127.0.0.1:0")
         .unwrap()
         .local_addr()
         .unwrap()
         .port();
-    for solver in solvers {
-        let who = if solver.is_some() {
-            "Dakota"
-        } else {
-            "built-in"
-        };
+    for (solver, who) in solvers(test) {
+        let solver = solver.as_deref();
         let dir = ci_case(3);
         let text = std::fs::read_to_string(&conf).unwrap();
         let down: String = text
@@ -462,6 +440,17 @@ fn scheduler_down_stops_with_a_clear_error() {
     }
 }
 
+/// `mlsm run` on the quick preset for 1 µs: enough to record the thread count in run.json.
+const QUICK_RUN: [&str; 7] = [
+    "run",
+    "--preset",
+    "quick",
+    "-q",
+    "--set",
+    "time.duration=1",
+    "--out",
+];
+
 fn threads_of(out: &Path) -> u64 {
     let run: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("run.json")).unwrap()).unwrap();
@@ -477,18 +466,10 @@ fn threads_follow_slurm_cpus_per_task() {
     let run = |tag: &str, env: &[(&str, &str)], args: &[&str]| {
         let out = dir.path().join(tag);
         let mut c = mlsm();
-        c.args([
-            "run",
-            "--preset",
-            "quick",
-            "-q",
-            "--set",
-            "time.duration=1",
-            "--out",
-        ])
-        .arg(&out)
-        .args(args)
-        .envs(env.iter().copied());
+        c.args(QUICK_RUN)
+            .arg(&out)
+            .args(args)
+            .envs(env.iter().copied());
         (c.output().unwrap(), out)
     };
     for (tag, env, args, want) in [
@@ -530,15 +511,7 @@ fn threads_follow_slurm_cpus_per_task() {
             c.arg(format!("--export=ALL,MLSM_THREADS={extra}"));
         }
         c.arg(env!("CARGO_BIN_EXE_mlsm"))
-            .args([
-                "run",
-                "--preset",
-                "quick",
-                "-q",
-                "--set",
-                "time.duration=1",
-                "--out",
-            ])
+            .args(QUICK_RUN)
             .arg(&out)
             .env("SLURM_CONF", &conf)
             .env_remove("MLSM_THREADS")
