@@ -521,3 +521,85 @@ fn threads_follow_slurm_cpus_per_task() {
         assert_eq!(threads_of(&out), want, "{tag}");
     }
 }
+
+/// Issue 15, point 4, with the built-in solver's restart journal: a cluster study killed
+/// mid-way (its whole process group, srun steps included, as when the batch job that holds it
+/// ends) resumes with `--read-restart`, serves the journaled evaluations instead of submitting
+/// them again, and ends with the tabular data of an uninterrupted serial run, bit for bit.
+#[test]
+fn interrupted_slurm_study_resumes_from_the_journal() {
+    use std::os::unix::process::CommandExt;
+    let test = "interrupted_slurm_study_resumes_from_the_journal";
+    let Some(conf) = require_slurm(test) else {
+        return;
+    };
+    let dir = ci_case(3);
+    let p = dir.path();
+    let (serial, _) = solve(None, p, "ci_copper_nl2sol.in", &conf, 600);
+    assert!(serial.status.success(), "serial: {}", stderr(&serial));
+    let journal = p.join("mlsm.rst.jsonl");
+    let _ = std::fs::remove_file(&journal);
+    // The first run, killed once the journal holds its header and five evaluations.
+    let mut first = mlsm();
+    first
+        .args(["calibrate", "ci_copper_slurm.in", "--solver", "builtin"])
+        .current_dir(p)
+        .env("PATH", path_with_mlsm())
+        .env("SLURM_CONF", &conf)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .process_group(0);
+    let mut child = first.spawn().unwrap();
+    let t = Instant::now();
+    let journaled = || {
+        std::fs::read_to_string(&journal)
+            .map(|s| s.lines().count())
+            .unwrap_or(0)
+    };
+    while journaled() < 6 {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the first run ended before it was interrupted"
+        );
+        assert!(t.elapsed().as_secs() < 300, "no journal after 300 s");
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    let st = Command::new("kill")
+        .args(["-KILL", "--", &format!("-{}", child.id())])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let _ = child.wait();
+    let mut second = mlsm();
+    second
+        .args(["calibrate", "ci_copper_slurm.in", "--solver", "builtin"])
+        .args(["--read-restart", "mlsm.rst.jsonl"])
+        .current_dir(p)
+        .env("PATH", path_with_mlsm())
+        .env("SLURM_CONF", &conf);
+    let (o, secs) = run_with_deadline(second, p, "resumed", Duration::from_secs(600));
+    let err = stderr(&o);
+    assert!(o.status.success(), "resumed: {err}");
+    let served = err
+        .lines()
+        .find_map(|l| {
+            l.strip_prefix("mlsm calibrate: ")?
+                .split(" of ")
+                .next()?
+                .parse::<usize>()
+                .ok()
+        })
+        .unwrap_or_else(|| panic!("no `N of M evaluations served` line: {err}"));
+    assert!(served >= 5, "only {served} served from the journal: {err}");
+    assert!(
+        err.contains("evaluations served from the restart journal"),
+        "{err}"
+    );
+    let a = std::fs::read_to_string(p.join("ci_copper_nl2sol.dat")).unwrap();
+    let b = std::fs::read_to_string(p.join("ci_copper_slurm.dat")).unwrap();
+    assert_eq!(
+        a, b,
+        "the resumed study's tabular data differ from the serial run's"
+    );
+    println!("resumed with {served} journaled evaluations in {secs:.1} s");
+}
