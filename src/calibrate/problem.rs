@@ -3,7 +3,7 @@
 //! evaluation ids, the evaluation cache, and `failure_capture`. Pure logic; the evaluator does
 //! the I/O.
 //!
-//! Rules followed (dakota.md §1, §3.4 and `fixtures/dakota/results-behaviour.md`):
+//! Rules followed (docs/dakota-protocol.md §1, §3.4 and `docs/dakota-protocol.md §3.5):
 //! * **eval ids** count from 1 in request order; a finite-difference batch gets consecutive ids
 //!   in column order; a repeated point (exact same variables) is not re-run ("Duplication
 //!   detected", p01, p09) but still consumes an id, as in Dakota's
@@ -20,8 +20,11 @@
 //!   - `continuation`: the same eval id is re-run at points halfway back toward the last
 //!     successful point, advancing again after each success; after 10 halvings `Interval
 //!     halving limit exceeded in continuation for evaluation N: aborting...` (f05, n03);
-//! * a driver that cannot be run, is killed by a signal, writes no results file or an
-//!   unreadable one **aborts whatever `failure_capture` says** (f12–f14, f25, f28, f29);
+//! * a driver that cannot be run, writes no results file or an unreadable one **aborts
+//!   whatever `failure_capture` says** (f12, f13, f28, f29); one killed by a signal is a
+//!   failure (the runner's departure from Dakota, docs/dakota-protocol.md §8);
+//! * with a restart journal, every completed evaluation is appended (and flushed) before it
+//!   counts, and `--read-restart` evaluations are served instead of run (§7).
 //! * the exit status of the driver is ignored (f10, f11).
 //!
 //! An abort cannot be expressed through the solver's interface, so from then on every
@@ -255,11 +258,30 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
         }
     }
 
-    /// The evaluation written to the parameters file for `x` (dakota.md §2.1: ASV 1 for every
+    /// The evaluation written to the parameters file for `x` (docs/dakota-protocol.md §2.1: ASV 1 for every
     /// function with NL2SOL and Dakota finite differences, DVV = all continuous variables,
     /// `0 analysis_components`, `0 metadata`).
     pub fn evaluation(&self, eval_id: usize, x: &[f64]) -> Evaluation {
         build_evaluation(self.cal, eval_id, x)
+    }
+
+    /// The problem of `deck` (its `failure_capture` and evaluation cache), serving and
+    /// journaling as `restart` says.
+    pub fn for_deck(
+        cal: &'a Calibration,
+        deck: &crate::dakota::deck::CalibrationDeck,
+        evaluator: &'a E,
+        on_event: &'a (dyn Fn(&EvalEvent) + Sync),
+        restart: Restart<'a>,
+    ) -> Self {
+        Problem::new(
+            cal,
+            evaluator,
+            deck.interface.failure_capture.clone(),
+            !deck.interface.deactivate.evaluation_cache,
+            on_event,
+        )
+        .with_restart(restart)
     }
 
     /// Serve and journal evaluations as `restart` says.
@@ -564,12 +586,7 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
                     if self.restart.rejournal_served {
                         self.journal(&mut st, id, x, raw.as_deref());
                     }
-                    if let Some(v) = &raw {
-                        st.seen.entry(key(x)).or_insert_with(|| (id, v.clone()));
-                        if v.iter().all(|f| f.is_finite()) {
-                            st.last_good = Some(x.to_vec());
-                        }
-                    }
+                    remember(&mut st, id, x, raw.as_deref());
                     (id, raw, false)
                 }
                 Slot::Run(k) => {
@@ -590,12 +607,7 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
                     if raw.is_some() || captured_abort {
                         self.journal(&mut st, id, x, raw.as_deref());
                     }
-                    if let Some(v) = &raw {
-                        st.seen.entry(key(x)).or_insert_with(|| (id, v.clone()));
-                        if v.iter().all(|f| f.is_finite()) {
-                            st.last_good = Some(x.to_vec());
-                        }
-                    }
+                    remember(&mut st, id, x, raw.as_deref());
                     (id, raw, false)
                 }
             };
@@ -626,6 +638,17 @@ impl<'a, E: Evaluator + ?Sized> Problem<'a, E> {
             });
         }
         results
+    }
+}
+
+/// Put a completed evaluation's values in the cache; finite values also become the last
+/// good point (continuation steps back toward it).
+fn remember(st: &mut State, id: usize, x: &[f64], raw: Option<&[f64]>) {
+    if let Some(v) = raw {
+        st.seen.entry(key(x)).or_insert_with(|| (id, v.to_vec()));
+        if v.iter().all(|f| f.is_finite()) {
+            st.last_good = Some(x.to_vec());
+        }
     }
 }
 
@@ -756,7 +779,7 @@ responses
 
     fn no_events(_: &EvalEvent) {}
 
-    /// results-behaviour.md f05: good point (1, 2), failing target (3, 4): Dakota tried
+    /// docs/dakota-protocol.md §3.5 f05: good point (1, 2), failing target (3, 4): Dakota tried
     /// (2, 3), (1.5, 2.5), …, (1.00195, 2.00195) and aborted after 10 halvings.
     #[test]
     fn continuation_halves_ten_times_then_aborts() {
