@@ -14,9 +14,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
+mod common;
+
+use common::{require_dakota, root};
 
 /// The directory of the binary under test, put first on PATH so that decks' `mlsm` is it.
 fn bin_dir() -> PathBuf {
@@ -34,10 +34,10 @@ fn path_with_mlsm() -> std::ffi::OsString {
     std::env::join_paths(dirs).unwrap()
 }
 
+/// The binary under test, with neither thread-count variable inherited.
 fn mlsm() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_mlsm"));
-    c.env_remove("MLSM_THREADS")
-        .env_remove("SLURM_CPUS_PER_TASK");
+    let mut c = common::mlsm();
+    c.env_remove("SLURM_CPUS_PER_TASK");
     c
 }
 
@@ -79,26 +79,6 @@ fn require_slurm(test: &str) -> Option<PathBuf> {
         }
         Err(why) => {
             skip(test, &format!("{why} (run `eval \"$(scripts/slurm-local start)\"`, or set MLSM_REQUIRE_SLURM=1 to make this a failure)"));
-            None
-        }
-    }
-}
-
-/// The real Dakota: `dakota` on PATH, then `.venv/bin/dakota`.
-fn require_dakota(test: &str) -> Option<PathBuf> {
-    let on_path = std::env::var_os("PATH").and_then(|paths| {
-        std::env::split_paths(&paths)
-            .map(|d| d.join("dakota"))
-            .find(|p| p.is_file())
-    });
-    let venv = root().join(".venv/bin/dakota");
-    match on_path.or_else(|| venv.is_file().then_some(venv)) {
-        Some(d) => Some(d),
-        None if std::env::var("MLSM_REQUIRE_DAKOTA").as_deref() == Ok("1") => {
-            panic!("{test}: Dakota is required (MLSM_REQUIRE_DAKOTA=1) but was not found; run scripts/install-dakota")
-        }
-        None => {
-            skip(test, "Dakota not found (run scripts/install-dakota, or set MLSM_REQUIRE_DAKOTA=1 to make this a failure)");
             None
         }
     }
