@@ -5,7 +5,7 @@ use super::bounds::Bounds;
 use super::error::OptimError;
 use super::fd;
 use super::problem::Residuals;
-use super::qr::{enorm, lmpar, QrFactor};
+use super::qr::{enorm, lmpar, qrsolv, QrFactor};
 use super::report::{
     BoundState, EvaluationCounts, IterationRecord, NoObserver, Observer, Report, Termination,
 };
@@ -28,6 +28,23 @@ const SWITCH_FUZZ: f64 = 1.5;
 /// 53, **2 → 54 / 54**, 3 → 53 / 53, unlimited → 52 / 52; the MGH median is
 /// 66 for all of them.
 const MAX_RADIUS_INCREASES: i32 = 2;
+/// NL2SOL's `TUNER1`: a step with `ρ ≤ 0.1` is poor.
+const POOR_RATIO: f64 = 0.1;
+/// Geodesic acceleration (Transtrum & Sethna 2012, "Improvements to the
+/// Levenberg–Marquardt algorithm for nonlinear least-squares minimization",
+/// arXiv:1201.5885): the correction `½a`, `a = −(JᵀJ + λDᵀD)⁻¹Jᵀr_vv`, is
+/// added to the step `v` only while `2‖D·½a‖ ≤ α‖Dv‖` (their α = 0.75).
+/// `r_vv` is not evaluated: `r(x + s) = r + Js + ½r_ss + O(‖s‖³)` gives it
+/// from the last evaluated trial `s`, and for a step `v` within
+/// [`CURVATURE_MIN_COSINE`] of `s`'s direction, `r_vv ≈ (‖Dv‖/‖Ds‖)² r_ss`.
+/// So the correction costs no evaluation.
+const CURVATURE_MAX_RATIO: f64 = 0.75;
+/// The step must point within this cosine (scaled norm) of the direction
+/// along which `r_ss` was measured. Measured with the survey of
+/// `src/optim/tests/survey.rs` (tight, total evaluations on the cases
+/// both solvers solve): 0.8 → 9,898, **0.9 → 9,669**, 0.95 → 8,249 but MGH17
+/// start 1 lost.
+const CURVATURE_MIN_COSINE: f64 = 0.9;
 /// Trust-region shrink factor after a failed trial evaluation.
 const FAILURE_SHRINK: f64 = 0.25;
 /// `Δ₀ = factor·‖D x₀‖` (MINPACK's `factor`, documented range 0.1–100),
@@ -326,6 +343,21 @@ impl Model {
         x.iter().map(|v| -v).collect()
     }
 
+    /// Geodesic acceleration (free-set order) `a = −(JᵀJ + par·DᵀD)⁻¹ Jᵀ r_vv`
+    /// for this model's `J` and the LM parameter `par` of the step.
+    fn accel(&self, rvv: &[f64], par: f64) -> Vec<f64> {
+        let k = self.free.len();
+        let mut b = rvv.to_vec();
+        b.resize(self.qr.m.max(k), 0.0);
+        let qtb = self.qr.qt_mul(&b);
+        let mut r = self.qr.r.clone();
+        let d: Vec<f64> = self.diag.iter().map(|v| par.sqrt() * v).collect();
+        let mut z = vec![0.0; k];
+        let mut sdiag = vec![0.0; k];
+        qrsolv(k, &mut r, &self.qr.ipvt, &d, &qtb, &mut z, &mut sdiag);
+        z.iter().map(|v| -v).collect()
+    }
+
     /// Fraction of `‖r‖²` the model predicts step `p` (free-set order) removes:
     /// `(‖r‖² − ‖r + J p‖²)/‖r‖²`, from `R` and `Qᵀr` without cancellation.
     fn predicted_fraction(&self, p: &[f64], fnorm: f64) -> f64 {
@@ -400,6 +432,52 @@ fn jt_mul(jac: &[f64], m: usize, n: usize, w: &[f64]) -> Vec<f64> {
                 .sum()
         })
         .collect()
+}
+
+/// The second derivative of the residuals along an evaluated step `s`,
+/// `r_ss ≈ 2(r(x + s) − r − J s)`, for the geodesic correction.
+struct Curvature {
+    rss: Vec<f64>,
+    step: Vec<f64>,
+}
+
+impl Curvature {
+    fn new(r1: &[f64], r: &[f64], js: &[f64], step: &[f64]) -> Self {
+        Self {
+            rss: r1
+                .iter()
+                .zip(r)
+                .zip(js)
+                .map(|((a, b), c)| 2.0 * (a - b - c))
+                .collect(),
+            step: step.to_vec(),
+        }
+    }
+
+    /// The correction `½a` (free-set order) for the step `v` (full-space,
+    /// zero off the free set) with LM parameter `par`, or `None` when `v`
+    /// is not along the measured direction or the correction is too large.
+    fn correction(&self, model: &Model, v: &[f64], diag: &[f64], par: f64) -> Option<Vec<f64>> {
+        let dv: Vec<f64> = v.iter().zip(diag).map(|(a, d)| a * d).collect();
+        let ds: Vec<f64> = self.step.iter().zip(diag).map(|(a, d)| a * d).collect();
+        let (vn, sn) = (enorm(&dv), enorm(&ds));
+        if !(vn > 0.0 && sn > 0.0) {
+            return None;
+        }
+        let cos = dv.iter().zip(&ds).map(|(a, b)| a * b).sum::<f64>() / (vn * sn);
+        if cos.is_nan() || cos < CURVATURE_MIN_COSINE {
+            return None;
+        }
+        let t = vn / sn;
+        let c: Vec<f64> = model
+            .accel(&self.rss, par)
+            .iter()
+            .map(|a| 0.5 * t * t * a)
+            .collect();
+        let dc: Vec<f64> = c.iter().zip(&model.diag).map(|(a, d)| a * d).collect();
+        let cn = enorm(&dc);
+        (cn.is_finite() && 2.0 * cn <= CURVATURE_MAX_RATIO * vn).then_some(c)
+    }
 }
 
 /// What the next iteration needs from the last accepted step: the S update
@@ -580,6 +658,11 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
         let mut smat = vec![0.0; n * n];
         let mut kind = ModelKind::GaussNewton;
         let mut pending: Option<LastStep> = None;
+        // Geodesic acceleration (see `CURVATURE_MAX_RATIO`): the second
+        // derivative `r_vv` of the residuals along the last evaluated step
+        // `v`, and whether the last iteration met a curved valley.
+        let mut curv: Option<Curvature> = None;
+        let mut valley = false;
 
         let termination = 'outer: loop {
             if 0.5 * fnorm * fnorm <= s.absolute_conv_tol {
@@ -690,6 +773,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             let mut switched = false;
             let mut radinc: i32 = 0;
             let mut saved: Option<Trial> = None;
+            let mut rejected = false;
             let accepted: Trial = 'trial: loop {
                 // Compute the step; drop from the free set any parameter on
                 // a bound that the step would push outward, and recompute.
@@ -742,10 +826,29 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     }
                     break 'outer Termination::FalseConvergence;
                 }
+                // In a curved valley, bend the step along the valley: add
+                // the geodesic correction `½ a` (Transtrum & Sethna 2012).
+                let mut vel = vec![0.0; n];
+                for (&j, &pj) in model.free.iter().zip(&p) {
+                    vel[j] = pj;
+                }
+                let correction = if valley {
+                    curv.as_ref()
+                        .and_then(|c| c.correction(&model, &vel, &diag, par_used))
+                } else {
+                    None
+                };
+                let corrected = correction.is_some();
+                let mut pc = p.clone();
+                if let Some(c) = &correction {
+                    for (a, b) in pc.iter_mut().zip(c) {
+                        *a += b;
+                    }
+                }
                 // Project the trial point onto the box.
                 let mut trial = x.clone();
                 let mut clamped = false;
-                for (&j, &pj) in model.free.iter().zip(&p) {
+                for (&j, &pj) in model.free.iter().zip(&pc) {
                     let v = x[j] + pj;
                     let pv = self.bounds.project(j, v);
                     clamped |= pv != v;
@@ -769,7 +872,16 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 // Predicted reductions of the step actually taken
                 // (projected), as fractions of ‖r‖²: Gauss–Newton
                 // −(2rᵀJs + ‖Js‖²), augmented that minus sᵀSs.
-                let js = j_mul(&jac, m, &step);
+                // A bent step is judged by the model's prediction for its
+                // straight part `v`: the linear model cannot see the bend,
+                // which only removes the second-order error of `v`.
+                let model_step = if corrected && !clamped { &vel } else { &step };
+                let js = j_mul(&jac, m, model_step);
+                let js_act = if corrected {
+                    j_mul(&jac, m, &step)
+                } else {
+                    js.clone()
+                };
                 let f2 = fnorm * fnorm;
                 let pred_gn = -js
                     .iter()
@@ -777,7 +889,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     .map(|(&a, &ri)| a * (2.0 * ri + a))
                     .sum::<f64>()
                     / f2;
-                let pred_aug = pred_gn - quad(&smat, n, &step) / f2;
+                let pred_aug = pred_gn - quad(&smat, n, model_step) / f2;
                 let (prered, pred_other) = match model.kind() {
                     ModelKind::GaussNewton => (pred_gn, pred_aug),
                     ModelKind::Augmented => (pred_aug, pred_gn),
@@ -816,6 +928,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 let actred = if 0.1 * fnorm1 < fnorm { actual } else { -1.0 };
                 let dirder = js.iter().zip(&r).map(|(&a, &ri)| a * ri).sum::<f64>() / f2;
                 let ratio = if prered > 0.0 { actred / prered } else { 0.0 };
+                rejected |= ratio < ACCEPT_RATIO;
                 // NL2SOL's model switch: the other model predicted the
                 // actual reduction better.
                 let other_better = actual.is_finite()
@@ -882,7 +995,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     }
                     continue;
                 }
-                if ratio <= 0.1 {
+                if ratio <= POOR_RATIO {
                     // A poor decrease: accept it with a smaller radius,
                     // unless the other model would have done better.
                     if other_better && !switched && !rfc {
@@ -930,6 +1043,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 // If the longer step does no better, this one is accepted
                 // with the radius it was taken with (NL2SOL would keep the
                 // larger radius that just failed to improve on it).
+                curv = Some(Curvature::new(&r1, &r, &js_act, &step));
                 saved = Some(kept(delta.max(pnorm), false, true));
                 delta = radfac * pnorm;
                 radinc += 1;
@@ -938,6 +1052,16 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             // Accept the step.
             delta = accepted.next_delta;
             let step = accepted.step;
+            // A curved valley: a step of this iteration was rejected, yet
+            // the one accepted was not poor (NL2SOL's TUNER1). The next
+            // iteration starts from the accepted step's `r_vv`.
+            valley = rejected && accepted.ratio > POOR_RATIO;
+            curv = Some(Curvature::new(
+                &accepted.r,
+                &r,
+                &j_mul(&jac, m, &step),
+                &step,
+            ));
             let mut hs = jt_mul(&jac, m, n, &accepted.js);
             if accepted.kind == ModelKind::Augmented {
                 for (h, v) in hs.iter_mut().zip(sym_mul(&smat, n, &step)) {
@@ -1017,5 +1141,67 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             evaluations: self.counts,
             statistics,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `r(x) = (x₀² − x₁, x₀x₁, x₀ + x₁)` is quadratic, so
+    /// `2(r(x + s) − r − Js)` is its exact second derivative along `s`, and
+    /// the correction for `v = 2s` is `½·4·a` with `a = −(JᵀJ)⁻¹Jᵀr_ss`.
+    #[test]
+    fn curvature_correction_of_a_quadratic_residual() {
+        let res = |x: &[f64]| vec![x[0] * x[0] - x[1], x[0] * x[1], x[0] + x[1]];
+        let x = [0.7, -0.4];
+        // Column-major J at x.
+        let jac = vec![2.0 * x[0], x[1], 1.0, -1.0, x[0], 1.0];
+        let s = [0.05, 0.02];
+        let r = res(&x);
+        let r1 = res(&[x[0] + s[0], x[1] + s[1]]);
+        let js = j_mul(&jac, 3, &s);
+        let c = Curvature::new(&r1, &r, &js, &s);
+        let exact = [2.0 * s[0] * s[0], 2.0 * s[0] * s[1], 0.0];
+        for (a, b) in c.rss.iter().zip(exact) {
+            assert!((a - b).abs() <= 1e-15, "{a} vs {b}");
+        }
+        let diag = [1.0, 1.0];
+        let g = jt_mul(&jac, 3, 2, &r);
+        let input = ModelInput {
+            jac: &jac,
+            m: 3,
+            n: 2,
+            r: &r,
+            diag: &diag,
+            grad: &g,
+            smat: &[0.0; 4],
+        };
+        let model = Model::new(&input, vec![0, 1], ModelKind::GaussNewton);
+        let v = [2.0 * s[0], 2.0 * s[1]];
+        let got = c
+            .correction(&model, &v, &diag, 0.0)
+            .expect("small correction");
+        // −(JᵀJ)⁻¹Jᵀr_ss by the normal equations (2 × 2).
+        let b = jt_mul(&jac, 3, 2, &c.rss);
+        let (a11, a12, a22) = (
+            jac[0] * jac[0] + jac[1] * jac[1] + jac[2] * jac[2],
+            jac[0] * jac[3] + jac[1] * jac[4] + jac[2] * jac[5],
+            jac[3] * jac[3] + jac[4] * jac[4] + jac[5] * jac[5],
+        );
+        let det = a11 * a22 - a12 * a12;
+        let a = [
+            -(a22 * b[0] - a12 * b[1]) / det,
+            -(a11 * b[1] - a12 * b[0]) / det,
+        ];
+        for (g, w) in got.iter().zip(a) {
+            assert!(
+                (g - 2.0 * w).abs() <= 1e-12 * w.abs().max(1e-12),
+                "{g} vs {}",
+                2.0 * w
+            );
+        }
+        // A step across the measured direction gets no correction.
+        assert!(c.correction(&model, &[-s[1], s[0]], &diag, 0.0).is_none());
     }
 }

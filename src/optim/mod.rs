@@ -64,6 +64,32 @@
 //! floored by an absolute radius like NL2SOL's `LMAX0`, and at most the first
 //! step's length) unless [`Settings::initial_trust_radius`] is given.
 //!
+//! **Curved valleys: a geodesic correction** (Transtrum & Sethna 2012,
+//! arXiv:1201.5885; not in NL2SOL). Where the path meets a narrow curved
+//! valley far from the solution (NIST Bennett5, Lanczos1–3 and MGH17 from
+//! start 1), the straight step is limited by the valley's bend, not by the
+//! model: a step of radius `Δ` gains as predicted (`ρ ≈ 0.93`), one of `4Δ`
+//! climbs the valley wall (`ρ < 0`), and NL2SOL's rules, like MINPACK's,
+//! then advance about 1 % of `f` per Jacobian. NL2SOL's own remedies do not
+//! reach this: its augmented model `S` holds `Σ rᵢ∇²rᵢ`, which is negligible
+//! for these small residuals. Its scale and first radius change the path,
+//! not the crawl (survey of `tests/survey.rs`, tight): `D` decaying by
+//! NL2SOL's `DFAC` = 0.6 left Bennett5 at 1,089 / 1,500 evaluations and lost
+//! MGH17 start 1; NL2SOL's column maxima (`DD7UPD`) with its absolute first
+//! radius `LMAX0/1.1` avoided Bennett5's valley (31 / 27, as Dakota) but
+//! left Lanczos1–3 start 1 at 1,248–1,517 and lost MGH10 start 1, MGH17
+//! start 1 and the trigonometric function. So after an iteration
+//! in which a step was rejected and the accepted one was not poor
+//! (`ρ > 0.1`), each step `v` is bent along the valley by `½a`,
+//! `a = −(JᵀJ + λDᵀD)⁻¹Jᵀr_vv`, with `r_vv` taken without an evaluation from
+//! the last evaluated trial `s`: `r(x + s) = r + Js + ½r_ss + O(‖s‖³)`, and
+//! `r_vv ≈ (‖Dv‖/‖Ds‖)² r_ss` when `v` points within cosine 0.9 of `s`. The
+//! correction is used only while `2‖D·½a‖ ≤ 0.75‖Dv‖` (Transtrum's α), and
+//! the step is judged by the model's prediction for its straight part `v`
+//! (the bend only removes `v`'s second-order error, which the linear model
+//! cannot see). Applying it in every iteration instead lost MGH17 start 1
+//! (to the singular point f = 1.10604 where Dakota stops too).
+//!
 //! **Two models, NL2SOL's adaptive switching** (Dennis, Gay & Welsch 1981,
 //! "An adaptive nonlinear least-squares algorithm", ACM TOMS 7). Besides the
 //! Gauss–Newton model `½‖r + J s‖²` the solver keeps the augmented model
@@ -156,7 +182,10 @@
 //!   With the parameters rounded to 16 digits, as the decks' parameters file
 //!   carries them, also 54/54 forward and central (medians 54 and 100.5).
 //!   MGH17 start 1 is chaotic in its first steps (a 1e-16 perturbation
-//!   changes its path) and now needs 4,203 evaluations through a long valley.
+//!   changes its path); it needs 460 evaluations through a long valley
+//!   (4,203 before the geodesic correction). Lanczos1–3 from start 1 take
+//!   477, 479 and 518 (Dakota 453, 359, 304), Bennett5 380 and 352 (Dakota
+//!   38 and 26).
 //! * Moré–Garbow–Hillstrom, 35 functions: all 35 reach a minimum listed in
 //!   the paper (central or forward differences); without the floor of `Δ₀`
 //!   the trigonometric function ended in its local minimum 2.79506e-5.

@@ -30,7 +30,7 @@ pub(crate) fn enorm(v: &[f64]) -> f64 {
 /// `J P = Q R` for an `m × n` matrix with `m ≥ n`.
 #[derive(Debug, Clone)]
 pub(crate) struct QrFactor {
-    m: usize,
+    pub m: usize,
     n: usize,
     /// Householder vectors, column `j` in rows `j..m` (column-major `m × n`).
     v: Vec<f64>,

@@ -442,3 +442,25 @@ fn nist_strd_deck_settings() {
     assert!(mt <= 55.5, "tight median {mt}");
     assert!(mc <= 103.0, "central median {mc}");
 }
+
+/// The curved valleys of Lanczos1–3 from start 1 (issue 13): the built-in
+/// solver must need at most twice the driver evaluations Dakota 6.24's
+/// NL2SOL needed on the same `tight` decks (453, 359 and 304, `docs/nist.md`),
+/// and still solve them. Before the geodesic correction it took 1,189, 1,143
+/// and 1,152 while it crawled along the valley with steps of a fixed radius.
+#[test]
+fn lanczos_start_1_within_twice_dakota() {
+    for (name, dakota) in [("Lanczos1", 453), ("Lanczos2", 359), ("Lanczos3", 304)] {
+        let mut p = load(name);
+        p.round16 = true;
+        let x0 = p.start(1);
+        let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &deck_tight()).unwrap();
+        let total = rep.evaluations.total();
+        let l = p.min_lre(&rep.x);
+        assert!(l >= 4.0, "{name}-1: LRE {l:.1}");
+        assert!(
+            total <= 2 * dakota,
+            "{name}-1: {total} evaluations, Dakota {dakota}"
+        );
+    }
+}

@@ -3,7 +3,7 @@
 //! three deck variants of `scripts/nist-decks` and writes one tab-separated
 //! line per variant and case, `variant case evals solved f`: the same
 //! numbers the decks give through the binary (`docs/nist.md`), in a
-//! second. `OPTIM_MGH=ID` or `OPTIM_NIST=NAME/START` prints the iterations
+//! second; also Watson with n = 9 and 12, which no deck runs. `OPTIM_MGH=ID` or `OPTIM_NIST=NAME/START` prints the iterations
 //! of one case.
 
 use super::mgh::problems;
@@ -52,6 +52,19 @@ fn survey() {
                 rep.evaluations.total()
             )
             .unwrap();
+        }
+        // Watson with n = 9 and 12 (MGH's other dimensions; issue 13 quotes
+        // Dakota's 169 evaluations for n = 12), not among the decks.
+        for (n, fstar) in [(9, 1.39976e-6), (12, 4.72238e-10)] {
+            let mut p = problems().into_iter().find(|p| p.id == 20).unwrap();
+            p.n = n;
+            p.x0 = vec![0.0; n];
+            p.fstar = vec![(fstar, 6)];
+            let rep = minimize(&p, &p.x0, &Bounds::unbounded(n), s).unwrap();
+            let f = 2.0 * rep.cost.unwrap();
+            let ok = p.solved(f).is_some();
+            let evals = rep.evaluations.total();
+            writeln!(out, "{variant}\twatson-{n}\t{evals}\t{ok}\t{f:e}").unwrap();
         }
         for name in NAMES {
             let mut p = load(name);
