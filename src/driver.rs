@@ -219,7 +219,11 @@ impl Driver {
             .map(|(k, v)| format!("{k}={v:?}"))
             .collect();
         match config::load(&self.base_text, &self.base_name, &overrides) {
-            Ok(s) => Ok(Ok(s)),
+            // No response reads the energy, and sampling it changes no trace: skip it.
+            Ok(s) => Ok(Ok(Setup {
+                energy_samples: 0,
+                ..s
+            })),
             Err(e @ ConfigError::Unstable { .. }) => Ok(Err(e.to_string())),
             Err(e) => Err(e.into()),
         }
