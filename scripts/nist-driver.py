@@ -6,7 +6,7 @@ Reads the variables from the standard-format parameters file, writes one residua
 (shortest round-trip repr), and appends the variables to calls.log (one JSON line per run), which
 scripts/nist-table counts. Standard library only.
 
-Results rules it obeys (dakota.md section 3.1, section 6 item 6): values that are subnormal are
+Results rules it obeys (docs/dakota-protocol.md §3.1): values that are subnormal are
 written as 0 (Dakota 6.24 aborts on them), arithmetic errors give nan (NL2SOL and the built-in
 solver treat a non-finite residual as a failed evaluation and shorten the step).
 """

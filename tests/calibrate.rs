@@ -138,7 +138,7 @@ fn deck(method: &str, vars: &str, driver: &str, iface: &str, terms: usize, resp:
 
 /// Optima on a bound (acceptance 2): y = a + b t against data 1.1 2.9 5.2 6.8 with
 /// `upper_bounds 10 1.5` has the exact bounded optimum b = 1.5, a = mean(y − 1.5 t) = 1.75
-/// (dakota.md §4, k02: Dakota found the same); bounded Rosenbrock with x1 ≥ 1.2 has x1 = 1.2,
+/// (docs/dakota-protocol.md §4, k02: Dakota found the same); bounded Rosenbrock with x1 ≥ 1.2 has x1 = 1.2,
 /// x2 = x1² = 1.44 exactly. LRE ≥ 6 is required in every parameter; the driver logs every call
 /// and none lies outside the bounds (finite-difference points included).
 #[test]
@@ -170,7 +170,7 @@ fn optimum_on_a_bound_to_lre_6_and_no_call_outside_the_bounds() {
             "{x:?}"
         );
     }
-    // With data the driver sees the suffixed labels (dakota.md §2.1, 1 experiment).
+    // With data the driver sees the suffixed labels (docs/dakota-protocol.md §2.1, 1 experiment).
     assert!(calls[0]["params"]
         .as_str()
         .unwrap()
@@ -201,7 +201,7 @@ fn optimum_on_a_bound_to_lre_6_and_no_call_outside_the_bounds() {
 
 // ------------------------------------------------------------------------ the fork protocol
 
-/// What the driver receives (dakota.md §1, §2.1): the parameters file byte for byte as
+/// What the driver receives (docs/dakota-protocol.md §1, §2.1): the parameters file byte for byte as
 /// Dakota 6.24 wrote it for the same deck (fixture `standard_nl2sol_eval1_asv1.in`: x1 = −1.2,
 /// x2 = 1, two terms), the file names as the last two arguments, `DAKOTA_PARAMETERS_FILE`,
 /// cwd = the deck's directory, `PATH` starting `.:<deck dir>`, eval ids 1, 2, …; no files
@@ -430,7 +430,7 @@ fn bad_decks_name_the_line() {
     }
 }
 
-/// A driver writing `FAIL` follows `failure_capture` (results-behaviour.md f01–f04): `abort`
+/// A driver writing `FAIL` follows `failure_capture` (docs/dakota-protocol.md §3.4–§3.5, f01–f04): `abort`
 /// (the default) stops at the first failure naming the evaluation; `recover 1e3 1e3`
 /// substitutes the values and the solve finishes inside the region x1 ≤ 0.5 (the minimum of
 /// Rosenbrock restricted by the failures lies on x1 = 0.5); `retry 2` re-runs the same eval
@@ -499,7 +499,7 @@ fn fail_follows_failure_capture() {
         "{err}"
     );
     let x = best(&j.unwrap());
-    // OLS of y = a + b t on 1.1 2.9 5.2 6.8: (1.09, 1.94) (dakota.md §4).
+    // OLS of y = a + b t on 1.1 2.9 5.2 6.8: (1.09, 1.94) (docs/dakota-protocol.md §4).
     assert!(lre(x[0], 1.09) >= 3.0 && lre(x[1], 1.94) >= 3.0, "{x:?}");
     // Retries reuse the eval id: eval 1 was run twice.
     let ones = c.calls().iter().filter(|k| k["eval_id"] == "1").count();
@@ -720,7 +720,7 @@ fn solver_selection_says_which_and_why() {
         let (j, err) = calibrate_json(c.dir.path(), "sel.in", &["--solver", "dakota"]);
         assert!(err.contains("solver: Dakota"), "{err}");
         let x = best(&j);
-        // Dakota prints 1.7500000000e+00 and 1.5000000000e+00 (dakota.md §4, k02).
+        // Dakota prints 1.7500000000e+00 and 1.5000000000e+00 (docs/dakota-protocol.md §4, k02).
         assert_eq!(x, vec![1.75, 1.5]);
         assert_eq!(j["solver"], "dakota");
     }

@@ -12,7 +12,7 @@
 //! the *representable* step `x_j' − x_j`, not by `h_j`.
 //!
 //! Rules at bounds (Dakota NL2SOL was observed to step backward at an upper
-//! bound, `dakota.md` §4):
+//! bound, docs/dakota-protocol.md §4):
 //! * forward: `x + h` if `≤ upper`, else `x − h` if `≥ lower`, else the
 //!   farther bound (the box is narrower than `h`);
 //! * central: `x ± h` if both are inside, else the forward rule (one-sided);

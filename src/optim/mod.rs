@@ -20,7 +20,7 @@
 //! let bounds = Bounds::new(vec![f64::NEG_INFINITY, f64::NEG_INFINITY], vec![10.0, 1.5]).unwrap();
 //! let report = minimize(&Line, &[0.0, 0.0], &bounds, &Settings::default()).unwrap();
 //! // b on its upper bound, a = mean(y − 1.5 t) = 1.75: what Dakota's NL2SOL
-//! // printed for this deck (dakota.md §4, k02).
+//! // printed for this deck (docs/dakota-protocol.md §4, k02).
 //! assert_eq!(report.x[1], 1.5);
 //! assert!((report.x[0] - 1.75).abs() < 1e-9);
 //! assert!(report.termination.is_converged());
@@ -127,7 +127,7 @@
 //! of the box. **No evaluation outside the bounds is ever requested**: trial
 //! points are projected and finite-difference steps turn inward at a bound
 //! (the rules of the private `fd` module, as observed for Dakota in
-//! `dakota.md` §4: forward `x + h` unless that passes the upper bound, then
+//! docs/dakota-protocol.md §4: forward `x + h` unless that passes the upper bound, then
 //! `x − h`; central falls back to one-sided at a bound).
 //!
 //! **Convergence tests** (NL2SOL `DA7SST`, Dennis, Gay & Welsch 1981), on

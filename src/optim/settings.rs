@@ -3,7 +3,7 @@
 //! `Settings::default()` reproduces what Dakota 6.24 passes to NL2SOL when a
 //! deck gives no method controls (sources: Dakota's `NL2SOLLeastSq.cpp`,
 //! `DakotaMinimizer.cpp`, `DataMethod.cpp`, NL2SOL's `DV7DFL`, and the keyword
-//! reference `method-nl2sol*`; observed echoes in `dakota.md` §4):
+//! reference `method-nl2sol*`; observed echoes in docs/dakota-protocol.md §4):
 //!
 //! | field | Dakota keyword | NL2SOL | default | where the default comes from |
 //! |---|---|---|---|---|
@@ -122,7 +122,7 @@ pub struct Settings {
     /// Limit on the solver's own residual evaluations (NL2SOL `MXFCAL`):
     /// the initial point and every trial point. As in Dakota's NL2SOL,
     /// finite-difference evaluations are **not** counted against it
-    /// (`dakota.md` §4, k10). Range `≥ 1`.
+    /// (docs/dakota-protocol.md §4, k10). Range `≥ 1`.
     pub max_function_evaluations: usize,
     /// How the Jacobian is computed.
     pub jacobian: JacobianMethod,

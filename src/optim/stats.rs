@@ -445,7 +445,7 @@ mod tests {
     }
 
     /// Straight line y = a + b t through t = 0..3, y = 1.1 2.9 5.2 6.8
-    /// (the Dakota NL2SOL fixture in dakota.md §4): OLS gives (1.09, 1.94),
+    /// (the Dakota NL2SOL fixture in docs/dakota-protocol.md §4): OLS gives (1.09, 1.94),
     /// SSE = 0.082, s² = 0.041 and (XᵀX)⁻¹ = [[0.7, −0.3], [−0.3, 0.2]], so
     /// C = [[0.0287, −0.0123], [−0.0123, 0.0082]] exactly. Tolerance 1e-14
     /// relative (a 2 × 2 QR in double precision).

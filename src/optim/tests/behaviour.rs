@@ -47,7 +47,7 @@ fn max_iterations_stops_after_that_many_accepted_steps() {
 
 /// `max_function_evaluations` counts the solver's own evaluations only;
 /// forward differences add n = 2 per Jacobian on top (as Dakota's driver
-/// count does, dakota.md §4 k10).
+/// count does, docs/dakota-protocol.md §4 k10).
 #[test]
 fn max_function_evaluations_counts_own_evaluations_only() {
     let s = Settings {
@@ -108,7 +108,7 @@ fn failure_at_the_initial_point_is_reported() {
     ));
 }
 
-/// Dakota experiment n01/n04 (dakota.md §3): Rosenbrock residuals that fail
+/// Dakota experiment n01/n04 (docs/dakota-protocol.md §3): Rosenbrock residuals that fail
 /// for x1 > 0. The minimum over the evaluable region x1 ≤ 0 is at (0, 0)
 /// with f = 1 (r = (0, 1)). The solver must shrink its steps around the
 /// failures, never report a failed point, and stop near (0, 0).
@@ -394,7 +394,7 @@ fn invalid_input_is_a_typed_error() {
     assert!(msg.contains("fd_step") && msg.contains("(0, 1)"));
 }
 
-/// Straight line with analytic Jacobian: the data of dakota.md §4 give OLS
+/// Straight line with analytic Jacobian: the data of docs/dakota-protocol.md §4 give OLS
 /// (1.09, 1.94) and `C = s²(XᵀX)⁻¹ = [[0.0287, −0.0123], [−0.0123, 0.0082]]`
 /// exactly. With the analytic Jacobian the LM statistics must equal OLS to
 /// rounding (1e-12 relative); with forward differences of step

@@ -49,7 +49,7 @@ fn rosenbrock_with_upper_bound_on_x1() {
     assert!((rep.x[1] - 0.25).abs() <= 5e-4, "x2 = {}", rep.x[1]);
 }
 
-/// The Dakota NL2SOL fixture (dakota.md §4, k02): y = a + b·t, t = 0..3,
+/// The Dakota NL2SOL fixture (docs/dakota-protocol.md §4, k02): y = a + b·t, t = 0..3,
 /// y = 1.1 2.9 5.2 6.8, `upper_bounds 10 1.5`. With b fixed at 1.5 the best
 /// a is mean(y − 1.5 t) = 1.75, and ∂f/∂b < 0 there, so the optimum is
 /// exactly (1.75, 1.5) — which Dakota also printed. Dakota's finite
