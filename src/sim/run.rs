@@ -84,6 +84,16 @@ const FINITE_CHECK_EVERY: u64 = 256;
 /// Run the simulation described by `setup`. `progress(done, total)` is called now and then.
 pub fn execute(
     setup: &Setup,
+    progress: impl FnMut(u64, u64) + Send,
+) -> Result<RunOutput, PhysicalFailure> {
+    // The whole loop runs on a worker of the thread pool: from any other thread, every step's
+    // parallel sweep would be a hand-over to the pool and a wait for it (two context switches
+    // per step).
+    rayon::scope(|_| execute_on_worker(setup, progress))
+}
+
+fn execute_on_worker(
+    setup: &Setup,
     mut progress: impl FnMut(u64, u64),
 ) -> Result<RunOutput, PhysicalFailure> {
     let t_start = Instant::now();
