@@ -2,7 +2,7 @@
 
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::Args;
 use serde_json::json;
 
@@ -30,9 +30,27 @@ pub struct BenchArgs {
     /// stepping: process start, parsing, lattice build and Δt_cr, set-up, analysis, writing).
     #[arg(long)]
     pub driver_overhead: bool,
+    /// Draw the scaling figure from a CSV written by `scripts/bench-scaling` (columns kernel,
+    /// threads, radius_d, nodes, steps, node_steps_per_s, simd) instead of measuring; needs -o.
+    #[arg(long, value_name = "CSV")]
+    pub plot_scaling: Option<std::path::PathBuf>,
+    /// The PNG that --plot-scaling writes.
+    #[arg(
+        short = 'o',
+        long = "out",
+        value_name = "PNG",
+        requires = "plot_scaling"
+    )]
+    pub out: Option<std::path::PathBuf>,
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
+    if let Some(csv) = &a.plot_scaling {
+        let Some(png) = &a.out else {
+            return Err(InputError("--plot-scaling needs -o PNG".into()).into());
+        };
+        return plot_scaling(csv, png);
+    }
     if a.driver_overhead {
         return driver_overhead(&a);
     }
@@ -210,5 +228,115 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
             total * 1e3
         );
     }
+    Ok(())
+}
+
+/// One row of the scaling CSV.
+#[derive(Debug, serde::Deserialize)]
+struct ScalingRow {
+    kernel: String,
+    threads: usize,
+    nodes: u64,
+    node_steps_per_s: f64,
+}
+
+/// The scaling figure: node-steps/s against nodes for each kernel and thread count, and the
+/// ratio mlsm/C at each size.
+fn plot_scaling(csv_path: &std::path::Path, png: &std::path::Path) -> Result<()> {
+    use crate::plot::{Axis, LinePlot, LineStyle, Marker, RefLine, Series, PALETTE};
+    use std::collections::BTreeMap;
+    let name = csv_path.display();
+    let text = std::fs::read_to_string(csv_path).with_context(|| format!("cannot read {name}"))?;
+    let mut rd = csv::Reader::from_reader(text.as_bytes());
+    // (kernel, threads) → nodes → rate
+    let mut rates: BTreeMap<(String, usize), BTreeMap<u64, f64>> = BTreeMap::new();
+    for (k, row) in rd.deserialize::<ScalingRow>().enumerate() {
+        let row = row.map_err(|e| InputError(format!("{name}: record {}: {e}", k + 1)))?;
+        if row.kernel != "c" && row.kernel != "mlsm" {
+            return Err(InputError(format!(
+                "{name}: record {}: kernel {:?}: allowed are \"c\" and \"mlsm\"",
+                k + 1,
+                row.kernel
+            ))
+            .into());
+        }
+        if !(row.node_steps_per_s.is_finite() && row.node_steps_per_s > 0.0 && row.nodes > 0) {
+            return Err(InputError(format!(
+                "{name}: record {}: nodes and node_steps_per_s must be positive",
+                k + 1
+            ))
+            .into());
+        }
+        rates
+            .entry((row.kernel, row.threads))
+            .or_default()
+            .insert(row.nodes, row.node_steps_per_s);
+    }
+    if rates.is_empty() {
+        return Err(InputError(format!("{name}: no records")).into());
+    }
+    let threads: Vec<usize> = {
+        let mut t: Vec<usize> = rates.keys().map(|k| k.1).collect();
+        t.sort_unstable();
+        t.dedup();
+        t
+    };
+    let mut speed = LinePlot::new(
+        "Time stepping against model size",
+        Axis::log10("nodes"),
+        Axis::log10("M node-steps/s"),
+    )
+    .grid(true);
+    let mut ratio = LinePlot::new(
+        "mlsm / C, same size and threads",
+        Axis::log10("nodes"),
+        Axis::linear("ratio"),
+    )
+    .grid(true)
+    .ref_line(RefLine::horizontal(1.0));
+    for (ti, &t) in threads.iter().enumerate() {
+        let colour = PALETTE[ti % PALETTE.len()];
+        let c = rates.get(&("c".to_string(), t));
+        let m = rates.get(&("mlsm".to_string(), t));
+        for (kernel, data, line, marker) in [
+            ("C", c, LineStyle::Dashed, Marker::Square),
+            ("mlsm", m, LineStyle::Solid, Marker::Circle),
+        ] {
+            if let Some(d) = data {
+                let pts = d.iter().map(|(&n, &r)| (n as f64, r / 1e6)).collect();
+                speed = speed.series(
+                    Series::new(
+                        format!("{kernel}, {t} thread{}", if t == 1 { "" } else { "s" }),
+                        pts,
+                    )
+                    .line(line)
+                    .marker(marker)
+                    .color(colour),
+                );
+            }
+        }
+        if let (Some(c), Some(m)) = (c, m) {
+            // Sizes differ by a few nodes between the two kernels' node counts; pair them by
+            // order of size.
+            let pts: Vec<(f64, f64)> = m
+                .iter()
+                .zip(c.iter())
+                .map(|((&n, &rm), (_, &rc))| (n as f64, rm / rc))
+                .collect();
+            ratio = ratio.series(
+                Series::new(format!("{t} thread{}", if t == 1 { "" } else { "s" }), pts)
+                    .marker(Marker::Circle)
+                    .color(colour),
+            );
+        }
+    }
+    let fig = crate::plot::Figure::new("mlsm bench and the C reference kernel")
+        .panel(speed)
+        .panel(ratio)
+        .rows(1);
+    let bytes =
+        crate::plot::render_png(&fig, 1400, 560).context("cannot draw the scaling figure")?;
+    crate::io::write_atomic(png, &bytes)?;
+    eprintln!("wrote {}", png.display());
     Ok(())
 }
