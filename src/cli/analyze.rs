@@ -2,13 +2,17 @@
 //! `traces.csv`, written as `picks.csv`, `velocities.csv`, `ratios.csv`, `analysis.json` and
 //! `spectra.csv` (the same files `mlsm run` writes when the config has an `[analysis]` table);
 //! with `--plot` also the run's figures (`mlsm plot`) drawn with these results.
+//!
+//! In a pipeline, `mlsm analyze --config CONFIG -` reads the traces from stdin (the stdout of
+//! `mlsm run CONFIG`) and, without `--out DIR`, writes analysis.json to stdout; `--out -`
+//! does the same for an OUT_DIR.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use clap::Args;
 
-use super::InputError;
+use super::{emit, is_stdio, read_input, InputError, STDIN_NAME};
 use crate::analysis::spectra::{receiver_spectra, Component};
 use crate::analysis::{analyze, Analysis, AnalysisSettings};
 use crate::config;
@@ -17,10 +21,15 @@ use crate::sim::run::Traces;
 
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
-    /// Output directory of an earlier `mlsm run`, holding its config.toml and traces.csv.
+    /// Output directory of an earlier `mlsm run`, holding its config.toml and traces.csv; `-`
+    /// reads traces.csv from stdin (then --config is needed).
     #[arg(value_name = "OUT_DIR")]
     pub dir: PathBuf,
-    /// Write the results here instead of OUT_DIR (created if missing).
+    /// The run's configuration, instead of OUT_DIR/config.toml; `-` reads it from stdin.
+    #[arg(long, value_name = "CONFIG")]
+    pub config: Option<PathBuf>,
+    /// Write the results here instead of OUT_DIR (created if missing); `-` writes
+    /// analysis.json to stdout, which is the default when the traces come from stdin.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Change an analysis setting, e.g. `--set analysis.s_pick.fraction=0.3` (repeatable).
@@ -57,25 +66,68 @@ pub fn run(a: AnalyzeArgs) -> Result<()> {
             .into());
         }
     }
-    let cfg_path = a.dir.join("config.toml");
-    let text = std::fs::read_to_string(&cfg_path).map_err(|e| {
-        InputError(format!(
-            "cannot read {} (mlsm analyze needs the output directory of mlsm run): {e}",
-            cfg_path.display()
-        ))
-    })?;
-    let name = cfg_path.display().to_string();
+    let traces_in = is_stdio(&a.dir);
+    let (text, name) = match &a.config {
+        Some(c) if traces_in && is_stdio(c) => {
+            return Err(InputError(
+                "OUT_DIR `-` and --config `-` both read stdin: give the configuration as a file"
+                    .into(),
+            )
+            .into())
+        }
+        Some(c) => read_input(c, "config")?,
+        None if traces_in => {
+            return Err(InputError(
+                "traces from stdin (`-`) need the run's configuration: give --config CONFIG".into(),
+            )
+            .into())
+        }
+        None => {
+            let cfg_path = a.dir.join("config.toml");
+            let text = std::fs::read_to_string(&cfg_path).map_err(|e| {
+                InputError(format!(
+                    "cannot read {} (mlsm analyze needs the output directory of mlsm run): {e}",
+                    cfg_path.display()
+                ))
+            })?;
+            (text, cfg_path.display().to_string())
+        }
+    };
+    if a.plot && traces_in {
+        return Err(InputError(
+            "--plot draws from the run's files: give its OUT_DIR, not `-`".into(),
+        )
+        .into());
+    }
     let setup = config::load(&text, &name, &a.overrides).map_err(|e| InputError(e.to_string()))?;
     let settings = AnalysisSettings::from_setup(&setup).map_err(|e| InputError(e.to_string()))?;
-    let tr_path = a.dir.join("traces.csv");
-    let body = std::fs::read_to_string(&tr_path)
-        .map_err(|e| InputError(format!("cannot read {}: {e}", tr_path.display())))?;
-    let table = read::parse_traces_csv(&body)
-        .map_err(|e| InputError(format!("{}: {e}", tr_path.display())))?;
-    let traces = read::traces_for_setup(table, &setup)
-        .map_err(|e| InputError(format!("{}: {e}", a.dir.display())))?;
+    let (body, tr_name) = if traces_in {
+        read_input(&a.dir, "traces")?
+    } else {
+        let tr_path = a.dir.join("traces.csv");
+        let body = std::fs::read_to_string(&tr_path)
+            .map_err(|e| InputError(format!("cannot read {}: {e}", tr_path.display())))?;
+        (body, tr_path.display().to_string())
+    };
+    let table =
+        read::parse_traces_csv(&body).map_err(|e| InputError(format!("{tr_name}: {e}")))?;
+    drop(body);
+    let traces = read::traces_for_setup(table, &setup).map_err(|e| {
+        let what = if traces_in { STDIN_NAME.into() } else { a.dir.display().to_string() };
+        InputError(format!("{what}: {e}"))
+    })?;
     let an = analyze(&setup, &traces, &settings).map_err(|e| InputError(e.to_string()))?;
-    let out = a.out.clone().unwrap_or_else(|| a.dir.clone());
+    let out = match &a.out {
+        Some(o) if !is_stdio(o) => o.clone(),
+        None if !traces_in => a.dir.clone(),
+        _ => {
+            emit(&analysis_json(&an, &settings)?)?;
+            if !a.quiet {
+                summary(&an, "stdout");
+            }
+            return Ok(());
+        }
+    };
     if out.exists() && !out.is_dir() {
         return Err(InputError(format!(
             "--out {} exists and is not a directory",
@@ -95,24 +147,28 @@ pub fn run(a: AnalyzeArgs) -> Result<()> {
         super::plot::report(&written, &out, a.quiet);
     }
     if !a.quiet {
-        let v = |f: &crate::analysis::FitOutcome| {
-            f.velocity()
-                .map(|v| format!("{v:.4}"))
-                .unwrap_or_else(|| "none".into())
-        };
-        eprintln!(
-            "c_P = {}, c_S = {} ({} receivers), c_R = {} km/s → {}",
-            v(&an.p),
-            v(&an.s),
-            serde_json::to_value(an.ps_group)
-                .ok()
-                .and_then(|x| x.as_str().map(String::from))
-                .unwrap_or_default(),
-            v(&an.r),
-            out.display()
-        );
+        summary(&an, &out.display().to_string());
     }
     Ok(())
+}
+
+/// The one-line summary on stderr.
+fn summary(an: &Analysis, dest: &str) {
+    let v = |f: &crate::analysis::FitOutcome| {
+        f.velocity()
+            .map(|v| format!("{v:.4}"))
+            .unwrap_or_else(|| "none".into())
+    };
+    eprintln!(
+        "c_P = {}, c_S = {} ({} receivers), c_R = {} km/s → {dest}",
+        v(&an.p),
+        v(&an.s),
+        serde_json::to_value(an.ps_group)
+            .ok()
+            .and_then(|x| x.as_str().map(String::from))
+            .unwrap_or_default(),
+        v(&an.r),
+    );
 }
 
 /// The analysis files: picks.csv, velocities.csv, ratios.csv, analysis.json and spectra.csv
@@ -130,6 +186,18 @@ pub fn write_analysis_files(
         tables::velocities_csv(an).as_bytes(),
     )?;
     write_atomic(&dir.join("ratios.csv"), tables::ratios_csv(an).as_bytes())?;
+    let body = analysis_json(an, settings)?;
+    write_atomic(&dir.join("analysis.json"), body.as_bytes())?;
+    let sp = receiver_spectra(traces, Component::Uy)?;
+    write_atomic(
+        &dir.join("spectra.csv"),
+        tables::spectra_csv(&sp, spectra_fmax_mhz).as_bytes(),
+    )?;
+    Ok(())
+}
+
+/// analysis.json: the analysis with its settings and units.
+pub fn analysis_json(an: &Analysis, settings: &AnalysisSettings) -> Result<String> {
     let mut v = serde_json::to_value(an)?;
     if let Some(obj) = v.as_object_mut() {
         obj.insert("settings".into(), serde_json::to_value(settings)?);
@@ -142,12 +210,5 @@ pub fn write_analysis_files(
             }),
         );
     }
-    let body = serde_json::to_string_pretty(&v)? + "\n";
-    write_atomic(&dir.join("analysis.json"), body.as_bytes())?;
-    let sp = receiver_spectra(traces, Component::Uy)?;
-    write_atomic(
-        &dir.join("spectra.csv"),
-        tables::spectra_csv(&sp, spectra_fmax_mhz).as_bytes(),
-    )?;
-    Ok(())
+    Ok(serde_json::to_string_pretty(&v)? + "\n")
 }

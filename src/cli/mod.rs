@@ -15,13 +15,15 @@ mod reproduce;
 mod run;
 mod theory;
 
-use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::io::{IsTerminal, Read, Write};
+use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use clap::{Args, Parser, Subcommand};
 
+use crate::config::estimate::{self, MemoryBudget};
 use crate::config::{self, Setup};
+use crate::io::write_atomic;
 use crate::error::{ConfigError, PhysicalFailure};
 
 /// Exit code for bad input.
@@ -30,10 +32,26 @@ pub const EXIT_INPUT: i32 = 2;
 pub const EXIT_PHYSICAL: i32 = 3;
 
 #[derive(Parser, Debug)]
-#[command(name = "mlsm", version, about = "Modified lattice spring model for size-dependent elastic waves", long_about = None)]
+#[command(
+    name = "mlsm",
+    version,
+    about = "Modified lattice spring model for size-dependent elastic waves",
+    long_about = None,
+    after_help = "Pipelines: `-` as CONFIG (or as --config) reads the configuration from stdin; \
+                  `mlsm run` without --out writes traces.csv to stdout; `mlsm analyze --config \
+                  CONFIG -` reads traces from stdin; `-o -` writes data to stdout. Diagnostics \
+                  always go to stderr. A closed stdout (`| head`) ends the command quietly with \
+                  status 141.\n\nExample: mlsm config --preset quick > q.toml; mlsm run q.toml \
+                  | mlsm analyze --config q.toml - > analysis.json"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Refuse, before anything is allocated, a run whose estimated memory exceeds SIZE (e.g.
+    /// 2GiB, 500MB, 1.5G; K/M/G/T and KiB… are powers of 1024, kB/MB/GB/TB of 1000). The
+    /// available memory (MemAvailable) is always a limit too.
+    #[arg(long, global = true, value_name = "SIZE", env = "MLSM_MAX_MEMORY", value_parser = parse_size)]
+    max_memory: Option<u64>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -79,7 +97,7 @@ struct ConfigArgs {
 /// Where a configuration comes from: a file, a preset, plus overrides.
 #[derive(Args, Debug, Clone)]
 pub struct ConfigSource {
-    /// Configuration file (TOML).
+    /// Configuration file (TOML); `-` reads it from stdin.
     #[arg(value_name = "CONFIG", conflicts_with = "preset")]
     pub config: Option<PathBuf>,
     /// Use an embedded preset instead of a file (see `mlsm config --list`).
@@ -91,9 +109,10 @@ pub struct ConfigSource {
 }
 
 impl ConfigSource {
-    /// The name messages use for this source: the file, or `preset NAME`.
+    /// The name messages use for this source: the file, `stdin`, or `preset NAME`.
     pub fn display_name(&self, default_preset: &str) -> String {
         match (&self.config, &self.preset) {
+            (Some(path), _) if is_stdio(path) => STDIN_NAME.into(),
             (Some(path), _) => path.display().to_string(),
             (None, Some(p)) => format!("preset {p}"),
             (None, None) => format!("preset {default_preset}"),
@@ -103,8 +122,7 @@ impl ConfigSource {
     /// Read, override and validate. Defaults to the paper preset when neither is given.
     pub fn load(&self, default_preset: &str) -> Result<Setup> {
         let text = match (&self.config, &self.preset) {
-            (Some(path), _) => std::fs::read_to_string(path)
-                .map_err(|e| InputError(format!("cannot read config {}: {e}", path.display())))?,
+            (Some(path), _) => read_input(path, "config")?.0,
             (None, p) => config::preset_text(p.as_deref().unwrap_or(default_preset))
                 .map_err(input)?
                 .to_string(),
@@ -171,13 +189,136 @@ fn input(e: ConfigError) -> anyhow::Error {
     InputError(e.to_string()).into()
 }
 
-/// Write to stdout; a closed pipe (`mlsm bloch … | head`) ends the output quietly.
+/// The file name that stands for stdin (an input) or stdout (an output).
+pub const STDIO: &str = "-";
+/// How messages name stdin.
+pub const STDIN_NAME: &str = "stdin";
+
+/// Whether `path` is `-`, stdin or stdout.
+pub fn is_stdio(path: &Path) -> bool {
+    path.as_os_str() == STDIO
+}
+
+/// The text of an input file, or of stdin for `-`, with the name messages use for it
+/// (`stdin` or the path). `what` names the input in messages ("config", "traces"). Stdin
+/// that is a terminal, or empty, is refused (exit 2): nothing was piped in.
+pub fn read_input(path: &Path, what: &str) -> Result<(String, String)> {
+    if !is_stdio(path) {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| InputError(format!("cannot read {what} {}: {e}", path.display())))?;
+        return Ok((text, path.display().to_string()));
+    }
+    let stdin = std::io::stdin();
+    if stdin.is_terminal() {
+        return Err(InputError(format!(
+            "{what} `-` reads stdin, which is a terminal: pipe it in (e.g. `mlsm config \
+             --preset quick | mlsm run -`) or give a file"
+        ))
+        .into());
+    }
+    let mut text = String::new();
+    stdin
+        .lock()
+        .read_to_string(&mut text)
+        .map_err(|e| InputError(format!("cannot read {what} from stdin: {e}")))?;
+    if text.trim().is_empty() {
+        return Err(InputError(format!(
+            "{what} `-`: stdin is empty (did the command before the pipe fail?)"
+        ))
+        .into());
+    }
+    Ok((text, STDIN_NAME.into()))
+}
+
+/// Stdout was closed by its reader (`mlsm … | head`): the command ends quietly with
+/// [`EXIT_BROKEN_PIPE`], the status a shell reports for a program that SIGPIPE ended.
+#[derive(Debug)]
+pub struct BrokenPipe;
+impl std::fmt::Display for BrokenPipe {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("stdout closed")
+    }
+}
+impl std::error::Error for BrokenPipe {}
+
+/// 128 + SIGPIPE.
+pub const EXIT_BROKEN_PIPE: i32 = 141;
+
+/// Stream data to stdout through a buffer; a closed pipe becomes [`BrokenPipe`].
+pub fn to_stdout(fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> Result<()> {
+    let stdout = std::io::stdout();
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, stdout.lock());
+    match fill(&mut w).and_then(|_| w.flush()) {
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Err(BrokenPipe.into()),
+        r => Ok(r.context("cannot write to stdout")?),
+    }
+}
+
+/// Write to stdout (see [`to_stdout`]).
 pub fn emit(text: &str) -> Result<()> {
-    use std::io::Write;
-    let mut out = std::io::stdout().lock();
-    match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        r => Ok(r?),
+    to_stdout(|w| w.write_all(text.as_bytes()))
+}
+
+/// A data command's output: stdout when no path or `-` is given, else the file, atomically.
+pub fn write_data(path: Option<&Path>, bytes: &[u8]) -> Result<()> {
+    match path {
+        Some(p) if !is_stdio(p) => write_atomic(p, bytes),
+        _ => to_stdout(|w| w.write_all(bytes)),
+    }
+}
+
+/// Parse a memory size: a number with an optional unit, `2GiB`, `1.5G`, `500MB`, `4096`.
+/// K, M, G, T (with or without `iB`) are powers of 1024; kB, MB, GB, TB powers of 1000.
+fn parse_size(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let split = t
+        .find(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .unwrap_or(t.len());
+    let (num, unit) = t.split_at(split);
+    let scale: f64 = match unit.trim() {
+        "" | "B" => 1.0,
+        "K" | "KiB" | "k" => 1024.0,
+        "M" | "MiB" => 1024f64.powi(2),
+        "G" | "GiB" => 1024f64.powi(3),
+        "T" | "TiB" => 1024f64.powi(4),
+        "kB" | "KB" => 1e3,
+        "MB" => 1e6,
+        "GB" => 1e9,
+        "TB" => 1e12,
+        u => {
+            return Err(format!(
+                "unknown unit `{u}`: use B, K/KiB, M/MiB, G/GiB, T/TiB (powers of 1024) or \
+                 kB, MB, GB, TB (powers of 1000), e.g. 2GiB"
+            ))
+        }
+    };
+    match num.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v * scale < u64::MAX as f64 => {
+            Ok((v * scale) as u64)
+        }
+        _ => Err(format!(
+            "`{text}`: expected a size > 0 such as 2GiB, 1.5G or 500MB"
+        )),
+    }
+}
+
+/// The memory limit of every run this process validates: `--max-memory` and the available
+/// memory (MemAvailable), the smaller of the two.
+fn memory_budget(max_memory: Option<u64>, available: Option<u64>) -> Option<MemoryBudget> {
+    let flag = max_memory.map(|b| MemoryBudget {
+        bytes: b,
+        what: format!("--max-memory ({})", estimate::bytes(b as f64)),
+    });
+    let avail = available.map(|b| MemoryBudget {
+        bytes: b,
+        what: format!(
+            "the available memory (MemAvailable, {})",
+            estimate::bytes(b as f64)
+        ),
+    });
+    match (flag, avail) {
+        (Some(f), Some(a)) => Some(if f.bytes <= a.bytes { f } else { a }),
+        (f, a) => f.or(a),
     }
 }
 
@@ -196,6 +337,7 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    MemoryBudget::install(memory_budget(cli.max_memory, crate::io::mem_available_bytes()));
     let result = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Bloch(a) => bloch::run(a),
@@ -211,6 +353,7 @@ pub fn main() -> i32 {
     };
     match result {
         Ok(()) => 0,
+        Err(e) if e.downcast_ref::<BrokenPipe>().is_some() => EXIT_BROKEN_PIPE,
         Err(e) => {
             eprint!("error: {e}");
             for cause in e.chain().skip(1) {
@@ -249,6 +392,29 @@ fn config_cmd(a: ConfigArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn sizes_parse_with_units() {
+        assert_eq!(parse_size("4096"), Ok(4096));
+        assert_eq!(parse_size("2GiB"), Ok(2 << 30));
+        assert_eq!(parse_size("2G"), Ok(2 << 30));
+        assert_eq!(parse_size("1.5M"), Ok(3 << 19));
+        assert_eq!(parse_size("500MB"), Ok(500_000_000));
+        assert_eq!(parse_size(" 3 KiB "), Ok(3072));
+        for bad in ["", "0", "-1G", "2 parsecs", "G", "1e999"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_smaller_limit_wins() {
+        assert_eq!(memory_budget(None, None), None);
+        let b = memory_budget(Some(1 << 30), Some(8 << 30)).unwrap();
+        assert_eq!((b.bytes, b.what.as_str()), (1 << 30, "--max-memory (1.00 GiB)"));
+        let b = memory_budget(Some(16 << 30), Some(8 << 30)).unwrap();
+        assert!(b.what.contains("MemAvailable, 8.00 GiB"), "{}", b.what);
+        assert_eq!(memory_budget(None, Some(5)).unwrap().bytes, 5);
+    }
 
     #[test]
     fn thread_count_precedence() {

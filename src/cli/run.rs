@@ -1,6 +1,13 @@
 //! `mlsm run`: one simulation → files in `--out`; with `--plot` also its figures (`mlsm plot`).
+//! Without `--out` (or with `--out -`) the run is a pipeline stage: traces.csv goes to stdout,
+//! byte for byte the file's contents, and everything else (progress, warnings, the summary
+//! line) to stderr. run.json and config.toml are then not written (the summary line carries
+//! the figures; the configuration is the one piped in), the `[analysis]` table is left to
+//! `mlsm analyze --config CONFIG -` downstream, and snapshots, which have no place in a
+//! stream, are refused before the run (exit 2).
 
 use std::path::{Path, PathBuf};
+
 
 use anyhow::{Context, Result};
 use clap::Args;
@@ -10,24 +17,26 @@ use serde_json::json;
 use super::{progress_allowed, ConfigSource, InputError, ThreadArgs};
 use crate::analysis::dispersion::phase_at_source_frequency;
 use crate::analysis::{analyze, AnalysisSettings};
-use crate::config::Setup;
-use crate::io::{self, write_atomic};
+use crate::config::{estimate, Setup};
+use crate::io::{self, write_atomic, write_atomic_with};
 use crate::sim::run::{execute, RunOutput};
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
     #[command(flatten)]
     pub source: ConfigSource,
-    /// Output directory (created if missing).
+    /// Output directory (created if missing). Without it (or with `-`), traces.csv goes to
+    /// stdout and nothing else is written: no run.json, config.toml or analysis files, and
+    /// output.snapshots is refused.
     #[arg(long, short)]
-    pub out: PathBuf,
+    pub out: Option<PathBuf>,
     #[command(flatten)]
     pub threads: ThreadArgs,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
-    /// Also draw the run's figures (as `mlsm plot OUT_DIR` does) at the end.
-    #[arg(long)]
+    /// Also draw the run's figures (as `mlsm plot OUT_DIR` does) at the end (needs --out).
+    #[arg(long, requires = "out")]
     pub plot: bool,
 }
 
@@ -37,10 +46,14 @@ pub fn run(a: RunArgs) -> Result<()> {
     for w in &setup.warnings {
         eprintln!("warning: {w}");
     }
-    if a.out.exists() && !a.out.is_dir() {
+    let dir = match &a.out {
+        Some(d) if !super::is_stdio(d) => d,
+        _ => return run_to_stdout(&a, &setup),
+    };
+    if dir.exists() && !dir.is_dir() {
         return Err(InputError(format!(
             "--out {} exists and is not a directory",
-            a.out.display()
+            dir.display()
         ))
         .into());
     }
@@ -53,18 +66,17 @@ pub fn run(a: RunArgs) -> Result<()> {
             None => None,
         };
     let out = simulate(&setup, a.quiet)?;
-    std::fs::create_dir_all(&a.out)
-        .with_context(|| format!("cannot create {}", a.out.display()))?;
-    write_outputs(&a.out, &setup, &out)?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    write_outputs(dir, &setup, &out)?;
     if let Some(settings) = analysis_settings {
         let an = analyze(&setup, &out.traces, &settings)?;
-        super::analyze::write_analysis_files(&a.out, &out.traces, &an, &settings, None)?;
+        super::analyze::write_analysis_files(dir, &out.traces, &an, &settings, None)?;
         // Phase velocities at the source frequency, when the layout allows them (a Ricker
         // source and buried receivers on one ray): what the `*_phase*` Dakota responses use.
         match phase_at_source_frequency(&setup, &out.traces, &settings.phase_windows()) {
             Ok(ph) => {
                 let body = serde_json::to_string_pretty(&ph)? + "\n";
-                write_atomic(&a.out.join("phase.json"), body.as_bytes())?;
+                write_atomic(&dir.join("phase.json"), body.as_bytes())?;
             }
             Err(e) if !a.quiet => eprintln!("note: no phase.json: {e}"),
             Err(_) => {}
@@ -72,25 +84,59 @@ pub fn run(a: RunArgs) -> Result<()> {
     }
     if a.plot {
         let dirs = super::plot::PlotDirs {
-            run: &a.out,
-            analysis: &a.out,
-            out: &a.out,
+            run: dir,
+            analysis: dir,
+            out: dir,
         };
         let written = super::plot::plot_run(&dirs, Default::default(), a.quiet)?;
-        super::plot::report(&written, &a.out, a.quiet);
+        super::plot::report(&written, dir, a.quiet);
     }
     if !a.quiet {
-        eprintln!(
-            "{} nodes, {} steps of {} µs in {:.2} s ({:.1} M node-steps/s) → {}",
-            out.stats.nodes,
-            out.stats.steps,
-            setup.dt,
-            out.stats.wall_s,
-            out.stats.node_steps_per_s / 1e6,
-            a.out.display()
-        );
+        summary(&setup, &out, &dir.display().to_string());
     }
     Ok(())
+}
+
+/// The run as a pipeline stage: traces.csv to stdout (see the module documentation).
+fn run_to_stdout(a: &RunArgs, setup: &Setup) -> Result<()> {
+    if !setup.snapshots.is_empty() {
+        return Err(InputError(format!(
+            "{}: `output.snapshots` = {:?}: snapshots are files and need --out DIR (stdout \
+             carries only traces.csv); give --out or set output.snapshots = []",
+            a.source.display_name("paper-table2"),
+            setup.raw.output.snapshots
+        ))
+        .into());
+    }
+    if setup.raw.analysis.is_some() && !a.quiet {
+        eprintln!(
+            "note: the [analysis] table is not run without --out; pipe the traces into \
+             `mlsm analyze --config CONFIG -`"
+        );
+    }
+    let out = simulate(setup, a.quiet)?;
+    super::to_stdout(|w| io::write_traces_csv(w, &out.traces))?;
+    if !a.quiet {
+        summary(setup, &out, "stdout");
+    }
+    Ok(())
+}
+
+/// The one-line summary on stderr.
+fn summary(setup: &Setup, out: &RunOutput, dest: &str) {
+    eprintln!(
+        "{} nodes, {} steps of {} µs in {:.2} s ({:.1} M node-steps/s), peak memory {} \
+         (estimated {}) → {dest}",
+        out.stats.nodes,
+        out.stats.steps,
+        setup.dt,
+        out.stats.wall_s,
+        out.stats.node_steps_per_s / 1e6,
+        io::peak_rss_bytes()
+            .map(|b| estimate::bytes(b as f64))
+            .unwrap_or_else(|| "unknown".into()),
+        estimate::bytes(setup.estimate.total_bytes),
+    );
 }
 
 /// Run with a progress bar on a terminal when the run is long enough to want one.
@@ -121,16 +167,14 @@ pub fn simulate(setup: &Setup, quiet: bool) -> Result<RunOutput> {
 }
 
 pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
-    write_atomic(
-        &dir.join("traces.csv"),
-        io::traces_csv(&out.traces).as_bytes(),
-    )?;
+    write_atomic_with(&dir.join("traces.csv"), |w| {
+        io::write_traces_csv(w, &out.traces)
+    })?;
     for (k, snap) in out.snapshots.iter().enumerate() {
         let name = format!("snapshot_{k:02}_t{:.3}us.vtu", snap.t);
-        write_atomic(
-            &dir.join(name),
-            io::vtk::snapshot_vtu(&setup.lattice, snap).as_bytes(),
-        )?;
+        write_atomic_with(&dir.join(name), |w| {
+            io::vtk::write_snapshot_vtu(w, &setup.lattice, snap)
+        })?;
     }
     write_atomic(&dir.join("config.toml"), setup.effective_toml().as_bytes())?;
     write_atomic(&dir.join("run.json"), run_json(setup, out).as_bytes())?;
@@ -172,6 +216,7 @@ fn run_json(setup: &Setup, out: &RunOutput) -> String {
         "simd": s.simd,
         "threads": rayon::current_num_threads(),
         "peak_rss_bytes": io::peak_rss_bytes(),
+        "estimate": setup.estimate,
         "trace_bytes": out.traces.bytes(),
         "energy": energy,
         "receivers": receivers,

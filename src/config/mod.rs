@@ -4,6 +4,7 @@
 //! mg·mm²; density kg/m³ of the 2D cell at 1 m thickness. Every physical field's unit is stated
 //! on the field. Validation happens once, here; everything downstream trusts a `Setup`.
 
+pub mod estimate;
 mod raw;
 
 pub use raw::*;
@@ -160,6 +161,8 @@ pub struct Setup {
     pub energy_samples: u32,
     /// Non-fatal remarks (for stderr).
     pub warnings: Vec<String>,
+    /// Memory and node-steps of the run, estimated before anything was allocated.
+    pub estimate: estimate::Estimate,
 }
 
 /// Smallest half-disc radius or rectangle side, in lattice spacings.
@@ -404,6 +407,8 @@ impl Setup {
         let si = v.positive("time.sample_interval", t.sample_interval)?;
         let sample_every = (si / dt).round().max(1.0) as u64;
 
+        let estimate =
+            estimate::Estimate::within_budget(&raw, &domain, d, steps, sample_every, source_name)?;
         let lattice = Lattice::new(d, domain.clone());
         let surface_y = 0.0;
         let in_domain = |x: f64, y: f64| -> bool {
@@ -586,6 +591,7 @@ impl Setup {
             snapshots,
             energy_samples,
             warnings,
+            estimate,
             raw,
         })
     }

@@ -2,72 +2,79 @@
 //! Points are the lattice nodes; cells are the lattice triangles whose three corners are all
 //! nodes; point data are u_x, u_y (mm), θ (rad) and the displacement vector.
 
-use std::fmt::Write as _;
+use std::io::{self, Write};
 
 use crate::lattice::Lattice;
 use crate::sim::run::Snapshot;
 
 /// The `.vtu` document of one snapshot.
 pub fn snapshot_vtu(lat: &Lattice, snap: &Snapshot) -> String {
+    let mut s = Vec::with_capacity(lat.nodes.len() * 120);
+    // Writing into a Vec cannot fail.
+    let _ = write_snapshot_vtu(&mut s, lat, snap);
+    String::from_utf8(s).unwrap_or_default()
+}
+
+/// The same document streamed into `w` (the atomic file writer), so a snapshot of a large
+/// lattice is never held in memory as text.
+pub fn write_snapshot_vtu(w: &mut dyn Write, lat: &Lattice, snap: &Snapshot) -> io::Result<()> {
     let tris = if lat.periodic {
         Vec::new()
     } else {
         lat.triangles()
     };
     let n = lat.nodes.len();
-    let mut s = String::with_capacity(n * 120);
-    let _ = writeln!(s, "<?xml version=\"1.0\"?>");
-    let _ = writeln!(
-        s,
+    writeln!(w, "<?xml version=\"1.0\"?>")?;
+    writeln!(
+        w,
         "<VTKFile type=\"UnstructuredGrid\" version=\"0.1\" byte_order=\"LittleEndian\">"
-    );
-    let _ = writeln!(s, "<UnstructuredGrid>");
-    let _ = writeln!(s, "<FieldData><DataArray type=\"Float64\" Name=\"TIME\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray></FieldData>", snap.t);
-    let _ = writeln!(
-        s,
+    )?;
+    writeln!(w, "<UnstructuredGrid>")?;
+    writeln!(w, "<FieldData><DataArray type=\"Float64\" Name=\"TIME\" NumberOfTuples=\"1\" format=\"ascii\">{}</DataArray></FieldData>", snap.t)?;
+    writeln!(
+        w,
         "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">",
         tris.len()
-    );
-    s.push_str("<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    )?;
+    w.write_all(b"<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n")?;
     for &p in &lat.nodes {
         let (x, y) = lat.position(p);
-        let _ = writeln!(s, "{x} {y} 0");
+        writeln!(w, "{x} {y} 0")?;
     }
-    s.push_str("</DataArray></Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n");
+    w.write_all(b"</DataArray></Points>\n<Cells>\n<DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">\n")?;
     for t in &tris {
-        let _ = writeln!(s, "{} {} {}", t[0], t[1], t[2]);
+        writeln!(w, "{} {} {}", t[0], t[1], t[2])?;
     }
-    s.push_str("</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n");
+    w.write_all(b"</DataArray>\n<DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">\n")?;
     for k in 0..tris.len() {
-        let _ = writeln!(s, "{}", 3 * (k + 1));
+        writeln!(w, "{}", 3 * (k + 1))?;
     }
-    s.push_str("</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n");
+    w.write_all(b"</DataArray>\n<DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">\n")?;
     for _ in 0..tris.len() {
-        s.push_str("5\n");
+        w.write_all(b"5\n")?;
     }
-    s.push_str(
-        "</DataArray>\n</Cells>\n<PointData Scalars=\"uy_mm\" Vectors=\"displacement_mm\">\n",
-    );
+    w.write_all(
+        b"</DataArray>\n</Cells>\n<PointData Scalars=\"uy_mm\" Vectors=\"displacement_mm\">\n",
+    )?;
     for (name, field) in [
         ("ux_mm", &snap.ux),
         ("uy_mm", &snap.uy),
         ("theta_rad", &snap.th),
     ] {
-        let _ = writeln!(
-            s,
+        writeln!(
+            w,
             "<DataArray type=\"Float64\" Name=\"{name}\" format=\"ascii\">"
-        );
+        )?;
         for v in field.iter() {
-            let _ = writeln!(s, "{v}");
+            writeln!(w, "{v}")?;
         }
-        s.push_str("</DataArray>\n");
+        w.write_all(b"</DataArray>\n")?;
     }
-    s.push_str("<DataArray type=\"Float64\" Name=\"displacement_mm\" NumberOfComponents=\"3\" format=\"ascii\">\n");
+    w.write_all(b"<DataArray type=\"Float64\" Name=\"displacement_mm\" NumberOfComponents=\"3\" format=\"ascii\">\n")?;
     for k in 0..n {
-        let _ = writeln!(s, "{} {} 0", snap.ux[k], snap.uy[k]);
+        writeln!(w, "{} {} 0", snap.ux[k], snap.uy[k])?;
     }
-    s.push_str("</DataArray>\n</PointData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n");
-    s
+    w.write_all(b"</DataArray>\n</PointData>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n")
 }
 
 #[cfg(test)]
