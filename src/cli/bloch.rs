@@ -7,8 +7,7 @@ use anyhow::Result;
 use clap::Args;
 use serde_json::json;
 
-use super::{emit, ConfigSource, InputError};
-use crate::io::write_atomic;
+use super::{emit, write_data, ConfigSource, InputError};
 
 #[derive(Args, Debug)]
 pub struct BlochArgs {
@@ -29,7 +28,7 @@ pub struct BlochArgs {
     /// Number of points of the curves.
     #[arg(long, default_value_t = 200)]
     pub points: usize,
-    /// Write the curves here instead of stdout.
+    /// Write the curves to this file (atomically) instead of stdout; `-` is stdout.
     #[arg(long, short)]
     pub out: Option<PathBuf>,
 }
@@ -106,9 +105,5 @@ pub fn run(a: BlochArgs) -> Result<()> {
     for (k, w) in p.curve(deg.to_radians(), kmax, a.points) {
         let _ = writeln!(s, "{k},{},{},{}", w[0], w[1], w[2]);
     }
-    match &a.out {
-        Some(path) => write_atomic(path, s.as_bytes())?,
-        None => emit(&s)?,
-    }
-    Ok(())
+    write_data(a.out.as_deref(), s.as_bytes())
 }

@@ -11,7 +11,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 
-use super::{emit, ThreadArgs};
+use super::{emit, read_input, ThreadArgs};
 use crate::dakota::params::parse_parameters;
 use crate::dakota::results::{write_fail, write_results, write_results_batch, BatchEntry};
 use crate::driver::{Driver, Outcome};
@@ -22,7 +22,8 @@ use crate::io::write_atomic;
 pub struct DakotaArgs {
     #[command(subcommand)]
     pub command: Option<DakotaCommand>,
-    /// Base configuration with the [dakota] variable and response mapping.
+    /// Base configuration with the [dakota] variable and response mapping (`-`: stdin, for a
+    /// one-off evaluation by hand; Dakota itself gives a file).
     #[arg(long, short)]
     pub config: Option<PathBuf>,
     #[command(flatten)]
@@ -76,14 +77,9 @@ pub fn run(a: DakotaArgs) -> Result<()> {
     let base = a.config.as_ref().ok_or_else(|| {
         setup("no base configuration: give --config BASE.toml with a [dakota] table")
     })?;
-    let base_text = std::fs::read_to_string(base).map_err(|e| {
-        setup(format!(
-            "cannot read the base configuration {}: {e}",
-            base.display()
-        ))
-    })?;
-    let driver =
-        Driver::new(&base_text, &base.display().to_string()).map_err(|e| setup(e.to_string()))?;
+    let (base_text, base_name) =
+        read_input(base, "the base configuration").map_err(|e| setup(e.to_string()))?;
+    let driver = Driver::new(&base_text, &base_name).map_err(|e| setup(e.to_string()))?;
     let text = std::fs::read_to_string(&params).map_err(|e| {
         setup(format!(
             "cannot read the parameters file {}: {e}",

@@ -85,11 +85,7 @@ pub fn run(a: DispersionArgs) -> Result<()> {
         .into());
     }
     let (text, name) = match (&a.source.config, &a.source.preset) {
-        (Some(path), _) => (
-            std::fs::read_to_string(path)
-                .map_err(|e| InputError(format!("cannot read config {}: {e}", path.display())))?,
-            path.display().to_string(),
-        ),
+        (Some(path), _) => super::read_input(path, "config")?,
         (None, Some(p)) => (
             config::preset_text(p)
                 .map_err(|e| InputError(e.to_string()))?

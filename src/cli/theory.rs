@@ -15,8 +15,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 use clap::{Args, Subcommand};
 
-use super::{emit, InputError};
-use crate::io::write_atomic;
+use super::{write_data, InputError};
 use crate::theory::{
     self, fig10_poisson_vs_ratio, fig7_ratio_vs_xi, poisson_from_ratio, rayleigh_speed_ratio,
     CoupleStress, TheoryError,
@@ -26,7 +25,7 @@ use crate::theory::{
 pub struct TheoryArgs {
     #[command(subcommand)]
     pub curve: Curve,
-    /// Write the CSV to this file instead of stdout.
+    /// Write the CSV to this file (atomically) instead of stdout; `-` is stdout.
     #[arg(long, short, global = true)]
     pub out: Option<PathBuf>,
 }
@@ -126,10 +125,7 @@ pub fn run(a: TheoryArgs) -> Result<()> {
         Curve::PoissonVsRatio(p) => poisson_vs_ratio(p)?,
         Curve::Rayleigh(r) => rayleigh(r)?,
     };
-    match &a.out {
-        Some(path) => write_atomic(path, csv.as_bytes()),
-        None => emit(&csv),
-    }
+    write_data(a.out.as_deref(), csv.as_bytes())
 }
 
 fn mcst(a: &McstArgs) -> Result<String> {

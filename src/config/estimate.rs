@@ -11,19 +11,22 @@
 //! `--max-memory` and the available memory); without one nothing is refused.
 //!
 //! What is counted, in bytes (`P` padded grid points, `N` nodes):
-//! - lattice: the validated lattice's mask and existence flags (2 P) and node list (8 N, grown
-//!   by doubling: up to 16 N), the simulator's copy of it (2 P + 8 N), per-point masses and
-//!   inertias (16 P), the twelve state and coefficient fields (12 × 8 (P + 512)) and, when
-//!   energy is sampled, the three previous-velocity copies (24 P);
+//! - lattice: the validated lattice's mask and existence flags (2 P) and node list (8 N), the
+//!   simulator's copy of it (2 P + 8 N), per-point masses and inertias (16 P), the twelve state
+//!   and coefficient fields (12 × 8 (P + 512)) and the energy pass's three previous-velocity
+//!   copies (24 P);
 //! - traces: `samples × (8 + 24 × receivers)` (`Traces::bytes`), preallocated at the start;
 //! - snapshots: 24 N each, all held until the run ends, plus writing one `.vtu`: a node
-//!   numbering (8 P) and the triangle list (2 N triangles of 24 bytes, grown by doubling);
+//!   numbering (8 P) and the triangle list (2 N triangles of 24 bytes);
 //! - analysis (an `[analysis]` table): per-receiver copies and spectra, at most the traces'
 //!   size again.
 //!
+//! Bytes are counted as used, not as reserved: a `Vec` grown by doubling reserves up to twice
+//! its length, but the kernel makes only the written pages resident.
+//!
 //! Not counted: the program itself and its threads (a few MB, the same for every run), the
-//! per-row run lists (a few words per row) and the FEM of the reproduction's cross-check,
-//! which no configuration key selects.
+//! per-row run lists (a few words per row), the analysis's small tables and the FEM of the
+//! reproduction's cross-check, which no configuration key selects.
 
 use std::sync::RwLock;
 
@@ -66,14 +69,9 @@ const FIELD_PAD: f64 = 512.0;
 /// State and coefficient fields of a `Simulation` (u, θ, v, ω, next u, θ; Δt/m, Δt/I, decay).
 const FIELDS: f64 = 12.0;
 
-/// Capacity of a `Vec` grown one push at a time to `n` elements: the next power of two.
-fn grown(n: f64) -> f64 {
-    if n <= 4.0 {
-        4.0
-    } else {
-        n.log2().ceil().exp2()
-    }
-}
+/// Previous-velocity copies of the energy pass: `sim::run::execute` takes its first step
+/// with energy (step 0 is a multiple of any sampling interval), so every run has them.
+const PREVIOUS_VELOCITIES: f64 = 3.0;
 
 impl Estimate {
     /// The estimate of a run on `domain` with spacing `d` (mm), `steps` steps recorded every
@@ -97,21 +95,17 @@ impl Estimate {
             Domain::Periodic { nx, ny } => (nx as f64, ny as f64, nx as f64 * ny as f64),
         };
         let grid_points = (nx + 2.0) * (ny + 2.0);
-        let energy = raw.output.energy_samples > 0;
-        let lattice_bytes = 2.0 * grid_points
-            + 8.0 * grown(nodes)
-            + 2.0 * grid_points
-            + 8.0 * nodes
+        let lattice_bytes = 2.0 * (2.0 * grid_points + 8.0 * nodes)
             + 16.0 * grid_points
             + FIELDS * 8.0 * (grid_points + FIELD_PAD)
-            + if energy { 24.0 * grid_points } else { 0.0 };
+            + PREVIOUS_VELOCITIES * 8.0 * grid_points;
 
         let receivers = surface_receivers(raw) + raw.receivers.points.len() as f64;
         let samples = (steps / sample_every.max(1)) as f64 + 1.0;
         let trace_bytes = samples * (8.0 + 24.0 * receivers);
         let snapshots = raw.output.snapshots.len() as f64;
         let snapshot_bytes = if snapshots > 0.0 {
-            snapshots * 24.0 * nodes + 8.0 * grid_points + 24.0 * grown(2.0 * nodes)
+            snapshots * 24.0 * nodes + 8.0 * grid_points + 24.0 * 2.0 * nodes
         } else {
             0.0
         };
