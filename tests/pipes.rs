@@ -34,6 +34,16 @@ fn piped(args: &[&str], input: &[u8]) -> Output {
     out
 }
 
+/// `mlsm run --preset quick -q --out DIR`, which must succeed.
+fn run_quick_into(dir: &Path) {
+    let o = mlsm()
+        .args(["run", "--preset", "quick", "-q", "--out"])
+        .arg(dir)
+        .output()
+        .unwrap();
+    ok(&o, "run --preset quick --out");
+}
+
 fn ok(o: &Output, what: &str) {
     let (_, err) = text(o);
     assert_eq!(o.status.code(), Some(0), "{what}: {err}");
@@ -50,18 +60,21 @@ fn a_shell_pipeline_gives_the_bytes_of_the_files() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let cfg = d.join("quick.toml");
-    let o = mlsm().args(["config", "--preset", "quick"]).output().unwrap();
+    let o = mlsm()
+        .args(["config", "--preset", "quick"])
+        .output()
+        .unwrap();
     ok(&o, "config");
     std::fs::write(&cfg, &o.stdout).unwrap();
     // The file way: run into a directory, analyse it there.
     let run_dir = d.join("run");
+    run_quick_into(&run_dir);
     let o = mlsm()
-        .args(["run", "--preset", "quick", "-q", "--out"])
+        .arg("analyze")
         .arg(&run_dir)
+        .arg("-q")
         .output()
         .unwrap();
-    ok(&o, "run --out");
-    let o = mlsm().arg("analyze").arg(&run_dir).arg("-q").output().unwrap();
     ok(&o, "analyze OUT_DIR");
     // The pipe way, through sh.
     let script = format!(
@@ -76,7 +89,10 @@ fn a_shell_pipeline_gives_the_bytes_of_the_files() {
     let (_, err) = text(&o);
     assert_eq!(o.status.code(), Some(0), "{script}: {err}");
     // Diagnostics went to stderr: the summary line of the first `run -` names stdout.
-    assert!(err.contains("node-steps/s") && err.contains("→ stdout"), "{err}");
+    assert!(
+        err.contains("node-steps/s") && err.contains("→ stdout"),
+        "{err}"
+    );
     let traces = read(&run_dir.join("traces.csv"));
     assert!(traces.len() > 100_000, "{} bytes", traces.len());
     assert!(read(&d.join("piped_traces.csv")) == traces, "traces differ");
@@ -91,18 +107,16 @@ fn a_shell_pipeline_gives_the_bytes_of_the_files() {
 #[test]
 fn configurations_and_traces_come_from_stdin() {
     let dir = tempfile::tempdir().unwrap();
-    let quick = mlsm().args(["config", "--preset", "quick"]).output().unwrap();
+    let quick = mlsm()
+        .args(["config", "--preset", "quick"])
+        .output()
+        .unwrap();
     ok(&quick, "config");
     let run = piped(&["run", "-", "-q"], &quick.stdout);
     ok(&run, "run -");
     assert!(run.stderr.is_empty(), "{}", text(&run).1);
     let out = dir.path().join("a");
-    let o = mlsm()
-        .args(["run", "--preset", "quick", "-q", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    ok(&o, "run --out");
+    run_quick_into(&out);
     assert!(run.stdout == read(&out.join("traces.csv")));
     // `--out -` is stdout too.
     let dash = mlsm()
@@ -141,7 +155,15 @@ fn configurations_and_traces_come_from_stdin() {
     }
     // The configuration from stdin, the traces from OUT_DIR, analysis.json to stdout.
     let o = piped(
-        &["analyze", out.to_str().unwrap(), "--config", "-", "-q", "-o", "-"],
+        &[
+            "analyze",
+            out.to_str().unwrap(),
+            "--config",
+            "-",
+            "-q",
+            "-o",
+            "-",
+        ],
         &quick.stdout,
     );
     ok(&o, "analyze OUT_DIR --config - -o -");
@@ -157,18 +179,21 @@ fn configurations_and_traces_come_from_stdin() {
 fn empty_stdin_and_impossible_combinations_are_refused() {
     for (args, frag) in [
         (&["run", "-"][..], "config `-`: stdin is empty"),
-        (&["bloch", "-", "--summary"][..], "config `-`: stdin is empty"),
         (
-            &["analyze", "--config", "-", "-"][..],
-            "both read stdin",
+            &["bloch", "-", "--summary"][..],
+            "config `-`: stdin is empty",
         ),
+        (&["analyze", "--config", "-", "-"][..], "both read stdin"),
         (&["analyze", "-"][..], "give --config CONFIG"),
+        (&["run", "--preset", "quick", "--plot"][..], "--out"),
         (
-            &["run", "--preset", "quick", "--plot"][..],
-            "--out",
-        ),
-        (
-            &["run", "--preset", "quick", "--set", "output.snapshots=[1.0]"][..],
+            &[
+                "run",
+                "--preset",
+                "quick",
+                "--set",
+                "output.snapshots=[1.0]",
+            ][..],
             "`output.snapshots` = [1.0]: snapshots are files and need --out DIR",
         ),
     ] {
@@ -189,7 +214,15 @@ fn data_commands_take_dash_for_stdout() {
     let dir = tempfile::tempdir().unwrap();
     for args in [
         &["theory", "mcst"][..],
-        &["bloch", "--preset", "quick", "--direction", "30", "--points", "50"][..],
+        &[
+            "bloch",
+            "--preset",
+            "quick",
+            "--direction",
+            "30",
+            "--points",
+            "50",
+        ][..],
     ] {
         let plain = mlsm().args(args).output().unwrap();
         ok(&plain, "plain");
@@ -210,8 +243,23 @@ fn data_commands_take_dash_for_stdout() {
 fn a_closed_pipe_ends_quietly_with_141() {
     for args in [
         // Traces of about 600 kB, far more than a pipe buffer.
-        &["run", "--preset", "quick", "--set", "time.duration=20", "-q"][..],
-        &["bloch", "--preset", "quick", "--direction", "0", "--points", "200000"][..],
+        &[
+            "run",
+            "--preset",
+            "quick",
+            "--set",
+            "time.duration=20",
+            "-q",
+        ][..],
+        &[
+            "bloch",
+            "--preset",
+            "quick",
+            "--direction",
+            "0",
+            "--points",
+            "200000",
+        ][..],
     ] {
         let mut child = mlsm()
             .args(args)
@@ -323,7 +371,14 @@ fn runs_too_large_for_memory_are_refused_with_the_estimate() {
         .unwrap();
     ok(&o, "run within MLSM_MAX_MEMORY");
     let o = mlsm()
-        .args(["bloch", "--preset", "quick", "--summary", "--max-memory", "2 parsecs"])
+        .args([
+            "bloch",
+            "--preset",
+            "quick",
+            "--summary",
+            "--max-memory",
+            "2 parsecs",
+        ])
         .output()
         .unwrap();
     let (_, err) = text(&o);
@@ -387,4 +442,39 @@ fn the_estimate_matches_the_measured_peak_memory() {
             1.03 * est
         );
     }
+}
+
+/// The estimate's record in run.json and the refusal message, against golden files (the
+/// quick preset's numbers follow from its configuration alone; `MLSM_BLESS=1` rewrites them).
+#[test]
+fn estimate_record_and_refusal_message_match_the_golden_files() {
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/golden");
+    let check = |name: &str, got: &str| {
+        let path = golden.join(name);
+        if std::env::var_os("MLSM_BLESS").is_some() {
+            std::fs::create_dir_all(&golden).unwrap();
+            std::fs::write(&path, got).unwrap();
+        }
+        let want = String::from_utf8(read(&path)).unwrap();
+        assert_eq!(got, want, "{} differs", path.display());
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("q");
+    run_quick_into(&out);
+    let j: serde_json::Value = serde_json::from_slice(&read(&out.join("run.json"))).unwrap();
+    assert!(j["peak_rss_bytes"].as_u64().is_some(), "{j}");
+    let est = serde_json::to_string_pretty(&j["estimate"]).unwrap() + "\n";
+    check("quick_estimate.json", &est);
+    let o = mlsm()
+        .args(["run", "--preset", "quick", "--max-memory", "100KiB"])
+        .args([
+            "--set",
+            "output.snapshots=[1.0, 2.0]",
+            "--set",
+            "analysis={}",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    check("quick_refused.txt", &text(&o).1);
 }

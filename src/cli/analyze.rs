@@ -109,11 +109,14 @@ pub fn run(a: AnalyzeArgs) -> Result<()> {
             .map_err(|e| InputError(format!("cannot read {}: {e}", tr_path.display())))?;
         (body, tr_path.display().to_string())
     };
-    let table =
-        read::parse_traces_csv(&body).map_err(|e| InputError(format!("{tr_name}: {e}")))?;
+    let table = read::parse_traces_csv(&body).map_err(|e| InputError(format!("{tr_name}: {e}")))?;
     drop(body);
     let traces = read::traces_for_setup(table, &setup).map_err(|e| {
-        let what = if traces_in { STDIN_NAME.into() } else { a.dir.display().to_string() };
+        let what = if traces_in {
+            STDIN_NAME.into()
+        } else {
+            a.dir.display().to_string()
+        };
         InputError(format!("{what}: {e}"))
     })?;
     let an = analyze(&setup, &traces, &settings).map_err(|e| InputError(e.to_string()))?;

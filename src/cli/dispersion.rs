@@ -84,22 +84,21 @@ pub fn run(a: DispersionArgs) -> Result<()> {
         ))
         .into());
     }
-    let (text, name) = match (&a.source.config, &a.source.preset) {
-        (Some(path), _) => super::read_input(path, "config")?,
-        (None, Some(p)) => (
-            config::preset_text(p)
-                .map_err(|e| InputError(e.to_string()))?
-                .to_string(),
-            format!("preset {p}"),
-        ),
-        (None, None) => {
-            return Err(InputError(
+    let (text, name) =
+        match (&a.source.config, &a.source.preset) {
+            (Some(path), _) => super::read_input(path, "config")?,
+            (None, Some(p)) => (
+                config::preset_text(p)
+                    .map_err(|e| InputError(e.to_string()))?
+                    .to_string(),
+                format!("preset {p}"),
+            ),
+            (None, None) => return Err(InputError(
                 "give a configuration file (CONFIG) or --preset with buried receivers on one ray"
                     .into(),
             )
-            .into())
-        }
-    };
+            .into()),
+        };
     let options = DispersionOptions {
         freqs_mhz: freqs,
         window_periods: a.window_periods,

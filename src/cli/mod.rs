@@ -23,8 +23,8 @@ use clap::{Args, Parser, Subcommand};
 
 use crate::config::estimate::{self, MemoryBudget};
 use crate::config::{self, Setup};
-use crate::io::write_atomic;
 use crate::error::{ConfigError, PhysicalFailure};
+use crate::io::write_atomic;
 
 /// Exit code for bad input.
 pub const EXIT_INPUT: i32 = 2;
@@ -56,7 +56,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Run a simulation and write traces.csv, run.json, the effective config and snapshots.
+    /// Run a simulation and write traces.csv, run.json, the effective config and snapshots
+    /// into --out DIR; without --out, traces.csv goes to stdout (a pipeline stage).
     Run(run::RunArgs),
     /// Exact lattice dispersion (Bloch analysis): frequencies, summary or ω(k) curves.
     Bloch(bloch::BlochArgs),
@@ -71,7 +72,8 @@ enum Command {
     #[command(alias = "study")]
     Calibrate(calibrate::CalibrateArgs),
     /// Re-run the analysis of an earlier run (OUT_DIR/config.toml + traces.csv): picks,
-    /// velocities, ratios, analysis.json and spectra.csv.
+    /// velocities, ratios, analysis.json and spectra.csv; `--config CONFIG -` reads the
+    /// traces from stdin and writes analysis.json to stdout.
     Analyze(analyze::AnalyzeArgs),
     /// Pictures of an earlier run (OUT_DIR): record section, spectra, snapshots, energy (PNG).
     Plot(plot::PlotArgs),
@@ -293,9 +295,7 @@ fn parse_size(text: &str) -> Result<u64, String> {
         }
     };
     match num.parse::<f64>() {
-        Ok(v) if v.is_finite() && v > 0.0 && v * scale < u64::MAX as f64 => {
-            Ok((v * scale) as u64)
-        }
+        Ok(v) if v.is_finite() && v > 0.0 && v * scale < u64::MAX as f64 => Ok((v * scale) as u64),
         _ => Err(format!(
             "`{text}`: expected a size > 0 such as 2GiB, 1.5G or 500MB"
         )),
@@ -337,7 +337,10 @@ pub fn main() -> i32 {
             return code;
         }
     };
-    MemoryBudget::install(memory_budget(cli.max_memory, crate::io::mem_available_bytes()));
+    MemoryBudget::install(memory_budget(
+        cli.max_memory,
+        crate::io::mem_available_bytes(),
+    ));
     let result = match cli.command {
         Command::Run(a) => run::run(a),
         Command::Bloch(a) => bloch::run(a),
@@ -410,7 +413,10 @@ mod tests {
     fn the_smaller_limit_wins() {
         assert_eq!(memory_budget(None, None), None);
         let b = memory_budget(Some(1 << 30), Some(8 << 30)).unwrap();
-        assert_eq!((b.bytes, b.what.as_str()), (1 << 30, "--max-memory (1.00 GiB)"));
+        assert_eq!(
+            (b.bytes, b.what.as_str()),
+            (1 << 30, "--max-memory (1.00 GiB)")
+        );
         let b = memory_budget(Some(16 << 30), Some(8 << 30)).unwrap();
         assert!(b.what.contains("MemAvailable, 8.00 GiB"), "{}", b.what);
         assert_eq!(memory_budget(None, Some(5)).unwrap().bytes, 5);

@@ -8,7 +8,6 @@
 
 use std::path::{Path, PathBuf};
 
-
 use anyhow::{Context, Result};
 use clap::Args;
 use indicatif::{ProgressBar, ProgressStyle};

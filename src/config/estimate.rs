@@ -40,26 +40,42 @@ use crate::lattice::{Domain, SQRT3_2};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Estimate {
     /// Points of the padded grid, (nx + 2)(ny + 2).
+    #[serde(serialize_with = "whole")]
     pub grid_points: f64,
     /// Nodes (from the domain's area; exact for a periodic box).
+    #[serde(serialize_with = "whole")]
     pub nodes: f64,
     pub steps: u64,
     /// Recorded samples per receiver (the first at t = 0 included).
+    #[serde(serialize_with = "whole")]
     pub samples: f64,
+    #[serde(serialize_with = "whole")]
     pub receivers: f64,
+    #[serde(serialize_with = "whole")]
     pub snapshots: f64,
     /// nodes × steps.
     pub node_steps: f64,
     /// Bytes of the lattice and simulator arrays.
+    #[serde(serialize_with = "whole")]
     pub lattice_bytes: f64,
     /// Bytes of the recorded traces.
+    #[serde(serialize_with = "whole")]
     pub trace_bytes: f64,
     /// Bytes of the snapshots (held fields plus writing one file).
+    #[serde(serialize_with = "whole")]
     pub snapshot_bytes: f64,
     /// Bytes of the analysis, when the configuration has one.
+    #[serde(serialize_with = "whole")]
     pub analysis_bytes: f64,
     /// The sum of the above.
+    #[serde(serialize_with = "whole")]
     pub total_bytes: f64,
+}
+
+/// Counts and byte counts are whole numbers in `run.json` (saturating at u64::MAX; they
+/// are `f64` here so that absurd inputs cannot overflow).
+fn whole<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_u64(v.ceil() as u64)
 }
 
 /// Relative tolerance of `Lattice::new` when it decides row and column counts.
@@ -84,7 +100,7 @@ impl Estimate {
                 let top = (radius / h + INSIDE_TOL).floor();
                 let half = (radius / d + INSIDE_TOL).floor();
                 let area = 0.5 * std::f64::consts::PI * radius * radius;
-                (2.0 * half + 1.0, top + 1.0, area / cell)
+                (2.0 * half + 1.0, top + 1.0, (area / cell).round())
             }
             Domain::Rectangle { width, height } => {
                 let top = (height / h + INSIDE_TOL).floor();
@@ -174,9 +190,8 @@ impl Estimate {
             Domain::Periodic { nx, ny } => ("lattice.nx, lattice.ny", format!("{nx} × {ny}")),
         };
         let t = &raw.time;
-        let mut keys = format!(
-            "lattice.spacing, {geo_keys}, time.duration, time.sample_interval, receivers"
-        );
+        let mut keys =
+            format!("lattice.spacing, {geo_keys}, time.duration, time.sample_interval, receivers");
         if self.snapshots > 0.0 {
             keys.push_str(", output.snapshots");
         }
@@ -188,20 +203,20 @@ impl Estimate {
                 t.duration, t.sample_interval, self.steps, self.receivers, self.snapshots
             ),
             allowed: format!(
-                "the run needs about {} of memory (lattice {}: {:.3e} nodes on a {:.3e}-point grid; \
-                 traces {}: {:.3e} samples × {} receivers; snapshots {}; analysis {}; \
-                 {:.3e} node-steps), more than {}; use a coarser spacing, a smaller domain, a \
+                "the run needs about {} of memory (lattice {}: {} nodes on a {}-point grid; \
+                 traces {}: {} samples × {} receivers; snapshots {}; analysis {}; \
+                 {} node-steps), more than {}; use a coarser spacing, a smaller domain, a \
                  shorter duration, a longer sample interval or fewer receivers",
                 bytes(self.total_bytes),
                 bytes(self.lattice_bytes),
-                self.nodes,
-                self.grid_points,
+                count(self.nodes),
+                count(self.grid_points),
                 bytes(self.trace_bytes),
-                self.samples,
+                count(self.samples),
                 self.receivers,
                 bytes(self.snapshot_bytes),
                 bytes(self.analysis_bytes),
-                self.node_steps,
+                count(self.node_steps),
                 budget.what,
             ),
         })
@@ -216,6 +231,15 @@ fn surface_receivers(raw: &RawConfig) -> f64 {
             ((line.stop - line.start) / line.step + 1e-9).floor() + 1.0
         }
         _ => 0.0,
+    }
+}
+
+/// A count for messages: whole below a million, else three significant digits (`4.01e10`).
+fn count(n: f64) -> String {
+    if n < 1e6 {
+        format!("{n:.0}")
+    } else {
+        format!("{n:.2e}")
     }
 }
 

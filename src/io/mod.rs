@@ -83,7 +83,11 @@ pub fn write_traces_csv(w: &mut dyn std::io::Write, tr: &Traces) -> std::io::Res
         for (r, rec) in tr.receivers.iter().enumerate() {
             let [ux, uy, th] = tr.data[k * n + r];
             line.clear();
-            let _ = write!(line, "{t},{},{},{},", rec.id, rec.position.0, rec.position.1);
+            let _ = write!(
+                line,
+                "{t},{},{},{},",
+                rec.id, rec.position.0, rec.position.1
+            );
             if let Some(o) = rec.offset {
                 let _ = write!(line, "{o}");
             }

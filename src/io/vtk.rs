@@ -36,7 +36,9 @@ pub fn write_snapshot_vtu(w: &mut dyn Write, lat: &Lattice, snap: &Snapshot) -> 
         "<Piece NumberOfPoints=\"{n}\" NumberOfCells=\"{}\">",
         tris.len()
     )?;
-    w.write_all(b"<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n")?;
+    w.write_all(
+        b"<Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">\n",
+    )?;
     for &p in &lat.nodes {
         let (x, y) = lat.position(p);
         writeln!(w, "{x} {y} 0")?;
