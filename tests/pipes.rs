@@ -187,6 +187,10 @@ fn empty_stdin_and_impossible_combinations_are_refused() {
         (&["analyze", "-"][..], "give --config CONFIG"),
         (&["run", "--preset", "quick", "--plot"][..], "--out"),
         (
+            &["run", "--preset", "quick", "--plot", "--out", "-"][..],
+            "--plot draws into the output directory: give --out DIR",
+        ),
+        (
             &[
                 "run",
                 "--preset",

@@ -98,6 +98,11 @@ pub fn run(a: RunArgs) -> Result<()> {
 
 /// The run as a pipeline stage: traces.csv to stdout (see the module documentation).
 fn run_to_stdout(a: &RunArgs, setup: &Setup) -> Result<()> {
+    if a.plot {
+        return Err(
+            InputError("--plot draws into the output directory: give --out DIR".into()).into(),
+        );
+    }
     if !setup.snapshots.is_empty() {
         return Err(InputError(format!(
             "{}: `output.snapshots` = {:?}: snapshots are files and need --out DIR (stdout \
