@@ -54,7 +54,15 @@ const FAILURE_SHRINK: f64 = 0.25;
 /// too (`LMAX0 = 1`) and lets the radius grow up to fourfold per step.
 /// MINPACK's usual 100 let BoxBOD's first step throw `b₂` to ~110, where
 /// `exp(−b₂x)` vanishes; with 1, BoxBOD and Bennett5 start 1 are lost (see
-/// [`Settings::initial_trust_radius`] for the measurements).
+/// [`Settings::initial_trust_radius`] for the measurements). Re-swept with
+/// the curvature step (survey, `tight`, total evaluations on the cases both
+/// solvers solve, Bennett5 start 1 / 2 in brackets): 0.01 → 8,949 (43 / 156),
+/// 0.05 → 9,339 (30 / 33), 0.2 → 9,216 (28 / 32), each losing NIST MGH10 and
+/// MGH17 start 1 to singular convergence; 0.09 also loses Lanczos1–3 start 1
+/// and Box 3-D,
+/// 0.12 MGH17 start 1; **0.1 → 9,669 (380 / 352)** and 0.11 → 9,394
+/// (351 / 380) lose none. Bennett5's count is a matter of which side of its
+/// valley the first steps land on, and so are those losses (docs/nist.md).
 const INITIAL_RADIUS_FACTOR: f64 = 0.1;
 /// Floor of `Δ₀` in the scaled norm `‖D s‖`, which has the units of the
 /// residuals (`D` holds the column norms of `J`): NL2SOL's own initial bound
@@ -1054,7 +1062,11 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             let step = accepted.step;
             // A curved valley: a step of this iteration was rejected, yet
             // the one accepted was not poor (NL2SOL's TUNER1). The next
-            // iteration starts from the accepted step's `r_vv`.
+            // iteration starts from the accepted step's `r_vv`. Keeping the
+            // bend on for the next iteration also after a bent step with
+            // ρ > 0.98 (no rejection) takes Bennett5 to 161 / 126 and the
+            // survey total to 8,860 but loses MGH17 start 1 (with ρ > 0.5
+            // … 0.99 too; see docs/nist.md).
             valley = rejected && accepted.ratio > POOR_RATIO;
             curv = Some(Curvature::new(
                 &accepted.r,
