@@ -27,6 +27,14 @@ const SWITCH_FUZZ: f64 = 1.5;
 /// 0 → 53 / 53 (NIST median 63 evaluations, above Dakota's 55.5), 1 → 53 /
 /// 53, **2 → 54 / 54**, 3 → 53 / 53, unlimited → 52 / 52; the MGH median is
 /// 66 for all of them.
+/// Exempting the enlargements of a bent step (see [`CURVATURE_MAX_RATIO`])
+/// from the cap, which in Bennett5's valley stops a step that still gains
+/// as predicted (ρ ≈ 1.00 at 0.4, 1.6 and 6.4), was measured on the survey
+/// (cap 3, 4 or none for bent steps, the same from 4 on): total evaluations
+/// on the cases both solvers solve `tight` 9,669 → 9,273, `tight-central`
+/// 17,411 → 16,812, `defaults` 4,201 → 4,009, nothing lost, Bennett5 380 /
+/// 352 → 194 / 155 (`tight`), but MGH17 start 1 `tight-central` 850 →
+/// 2,331. Kept out until the deck table (docs/nist.md) is re-run with it.
 const MAX_RADIUS_INCREASES: i32 = 2;
 /// NL2SOL's `TUNER1`: a step with `ρ ≤ 0.1` is poor.
 const POOR_RATIO: f64 = 0.1;
