@@ -12,7 +12,8 @@
 //! fd_central = false
 //! targets = { ratio = 1.9304 }            # copper, Table 1 (c_p, c_s in km/s too)
 //! ```
-//! Each Dakota variable becomes a `key=value` override of the base configuration; derived
+//! The base configuration is parsed once per process; each Dakota variable becomes a typed
+//! [`Override`] of it (a number on a parsed key, no text in between); derived
 //! inputs follow from the config rules (ξ = `lattice.stiffness_ratio` gives Ks = ξ·Kn; setting
 //! one of a pair of alternative keys such as `inertia`/`inertia_ratio` removes the other).
 //!
@@ -28,61 +29,16 @@
 use std::collections::BTreeMap;
 
 use rayon::prelude::*;
-use serde::{Deserialize, Serialize};
 
 use crate::analysis::dispersion::{phase_at_source_frequency, DispersionError};
-use crate::analysis::responses::{self, ResponseName, Targets};
+use crate::analysis::responses::{self, ResponseName};
 use crate::analysis::{analyze, AnalysisSettings};
-use crate::config::{self, parse_config, Setup};
+use crate::config::{parse_raw, Key, Override, RawConfig, Setup};
+pub use crate::config::{DriverSettings, ResultsFormatKind};
 use crate::dakota::params::{Evaluation, VarValue};
-use crate::dakota::results::{Responses, ResultsFormat};
+use crate::dakota::results::Responses;
 use crate::error::ConfigError;
 use crate::sim::run::{execute, Traces};
-
-/// How results are written (the deck's `results_format`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ResultsFormatKind {
-    #[default]
-    Standard,
-    Labeled,
-    Json,
-}
-
-impl ResultsFormatKind {
-    pub fn format(self) -> ResultsFormat {
-        match self {
-            ResultsFormatKind::Standard => ResultsFormat::Standard,
-            ResultsFormatKind::Labeled => ResultsFormat::StandardLabeled,
-            ResultsFormatKind::Json => ResultsFormat::Json,
-        }
-    }
-}
-
-/// The `[dakota]` table.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct DriverSettings {
-    /// Dakota descriptor → configuration key.
-    #[serde(default)]
-    pub variables: BTreeMap<String, String>,
-    /// Responses by position.
-    #[serde(default)]
-    pub responses: Vec<String>,
-    #[serde(default)]
-    pub results_format: ResultsFormatKind,
-    /// Relative finite-difference step of driver-side gradients.
-    #[serde(default = "default_fd_step")]
-    pub fd_step: f64,
-    #[serde(default)]
-    pub fd_central: bool,
-    #[serde(default)]
-    pub targets: Targets,
-}
-
-fn default_fd_step() -> f64 {
-    1e-3
-}
 
 /// A setup error: no results file is written.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -108,89 +64,68 @@ pub enum Outcome {
     Fail(String),
 }
 
-/// A driver bound to a base configuration.
+/// A driver bound to a base configuration, parsed once: each evaluation applies its numbers
+/// to the typed configuration ([`Override`]), with no text in between.
 #[derive(Debug, Clone)]
 pub struct Driver {
-    base_text: String,
+    base: RawConfig,
     base_name: String,
     pub settings: DriverSettings,
+    /// Dakota descriptor → parsed configuration key.
+    keys: BTreeMap<String, Key>,
     names: Vec<ResponseName>,
     analysis: AnalysisSettings,
 }
 
+/// One evaluation's variables: the keys they set and their values.
+pub type Assignments = Vec<(Key, f64)>;
+
 impl Driver {
     /// Parse and check the base configuration and its `[dakota]` table.
     pub fn new(base_text: &str, base_name: &str) -> Result<Driver, SetupError> {
-        let raw = parse_config(base_text, base_name, &[])?;
+        let raw = parse_raw(base_text, base_name, &[])?;
         let derr = |m: String| SetupError::Dakota {
             source_name: base_name.into(),
             message: m,
         };
-        let table = raw.dakota.clone().ok_or_else(|| {
+        let settings = raw.dakota.clone().ok_or_else(|| {
             derr(
                 "the base configuration has no [dakota] table mapping variables and responses"
                     .into(),
             )
         })?;
-        let settings: DriverSettings = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| derr(e.to_string().trim().to_string()))?;
         if settings.responses.is_empty() {
             return Err(derr(
                 "`responses` is empty: list the responses by position".into(),
             ));
         }
-        let mut names = Vec::new();
-        for (k, n) in settings.responses.iter().enumerate() {
-            names.push(ResponseName::parse(n).ok_or_else(|| {
-                derr(format!(
-                    "`responses[{k}]` = {n:?}: unknown response; allowed: {}",
-                    responses::NAMES
-                ))
-            })?);
-        }
-        if !(settings.fd_step.is_finite() && settings.fd_step > 0.0 && settings.fd_step < 0.5) {
-            return Err(derr(format!(
-                "`fd_step` = {}: must be in (0, 0.5)",
-                settings.fd_step
-            )));
-        }
-        for (k, v) in [
-            ("targets.ratio", settings.targets.ratio),
-            ("targets.c_p", settings.targets.c_p),
-            ("targets.c_s", settings.targets.c_s),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(derr(format!("`{k}` = {v}: must be finite and > 0")));
-            }
-        }
+        let names = settings.validate().map_err(derr)?;
+        let keys = settings.keys().map_err(derr)?;
         // The full validation (lattice, Ω_max) happens per evaluation, with its variables set.
-        let analysis =
-            AnalysisSettings::from_raw(&raw).map_err(|e| SetupError::Analysis(e.to_string()))?;
+        let analysis = raw.analysis.clone().unwrap_or_default();
+        analysis
+            .validate()
+            .map_err(|e| SetupError::Analysis(e.to_string()))?;
         Ok(Driver {
-            base_text: base_text.into(),
+            base: raw,
             base_name: base_name.into(),
             settings,
+            keys,
             names,
             analysis,
         })
     }
 
-    /// The overrides that set one evaluation's variables.
-    fn overrides(&self, eval: &Evaluation) -> Result<Vec<(String, f64)>, SetupError> {
+    /// The keys and values that set one evaluation's variables.
+    fn assignments(&self, eval: &Evaluation) -> Result<Assignments, SetupError> {
         let mut out = Vec::new();
         for v in &eval.variables {
-            let key = self.settings.variables.get(&v.label).ok_or_else(|| {
+            let key = self.keys.get(&v.label).ok_or_else(|| {
                 SetupError::Request(format!(
                     "variable `{}` is not mapped in [dakota] variables of {} (mapped: {})",
                     v.label,
                     self.base_name,
-                    self.settings
-                        .variables
-                        .keys()
-                        .cloned()
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    self.keys.keys().cloned().collect::<Vec<_>>().join(", ")
                 ))
             })?;
             let value = match &v.value {
@@ -203,6 +138,12 @@ impl Driver {
                     )))
                 }
             };
+            if !value.is_finite() {
+                return Err(SetupError::Request(format!(
+                    "variable `{}` = {value}: must be a finite number (it sets `{key}`)",
+                    v.label
+                )));
+            }
             out.push((key.clone(), value));
         }
         Ok(out)
@@ -210,15 +151,16 @@ impl Driver {
 
     /// The validated setup at the given key values: `Ok(Err(reason))` is a physical failure
     /// (Δt above Δt_cr for these inputs).
-    pub fn setup_at(
+    pub fn setup_with(
         &self,
-        assignments: &[(String, f64)],
+        assignments: &[(Key, f64)],
     ) -> Result<Result<Setup, String>, SetupError> {
-        let overrides: Vec<String> = assignments
+        let overrides: Vec<Override> = assignments
             .iter()
-            .map(|(k, v)| format!("{k}={v:?}"))
+            .map(|(k, v)| Override::number(k, *v))
             .collect();
-        match config::load(&self.base_text, &self.base_name, &overrides) {
+        let raw = self.base.with(&overrides, &self.base_name)?;
+        match Setup::from_raw(&raw, &self.base_name) {
             // No response reads the energy, and sampling it changes no trace: skip it.
             Ok(s) => Ok(Ok(Setup {
                 energy_samples: 0,
@@ -227,6 +169,25 @@ impl Driver {
             Err(e @ ConfigError::Unstable { .. }) => Ok(Err(e.to_string())),
             Err(e) => Err(e.into()),
         }
+    }
+
+    /// [`Driver::setup_with`] for keys given as text (parsed here).
+    pub fn setup_at(
+        &self,
+        assignments: &[(String, f64)],
+    ) -> Result<Result<Setup, String>, SetupError> {
+        let parsed = assignments
+            .iter()
+            .map(|(k, v)| {
+                Key::parse(k)
+                    .map(|k| (k, *v))
+                    .map_err(|message| ConfigError::Override {
+                        assignment: format!("{k}={v:?}"),
+                        message,
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        self.setup_with(&parsed)
     }
 
     /// Response values of a validated setup: `Err(reason)` is a physical failure.
@@ -275,9 +236,9 @@ impl Driver {
     /// Response values at the given key values: `Ok(Err(reason))` is a physical failure.
     pub fn values_at(
         &self,
-        assignments: &[(String, f64)],
+        assignments: &[(Key, f64)],
     ) -> Result<Result<Vec<f64>, String>, SetupError> {
-        match self.setup_at(assignments)? {
+        match self.setup_with(assignments)? {
             Ok(setup) => self.values_of(&setup),
             Err(reason) => Ok(Err(reason)),
         }
@@ -296,9 +257,9 @@ impl Driver {
         if eval.any_hessian() {
             return Err(SetupError::Request("Hessians were requested (ASV bit 4): mlsm gives values and gradients only; use `no_hessians` in the deck".into()));
         }
-        let base = self.overrides(eval)?;
+        let base = self.assignments(eval)?;
         let mut resp = Responses::for_evaluation(eval);
-        let setup = match self.setup_at(&base)? {
+        let setup = match self.setup_with(&base)? {
             Ok(s) => s,
             Err(reason) => return Ok(Outcome::Fail(reason)),
         };

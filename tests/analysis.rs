@@ -83,7 +83,7 @@ min_distance = 3.0
 #[test]
 fn velocity_picks_match_long_wave_speeds_and_the_rayleigh_speed() {
     let (setup, traces) = run(&relaxed_half_disc(0.05), &[]);
-    let settings = AnalysisSettings::from_setup(&setup).unwrap();
+    let settings = setup.analysis_settings();
     let an = analyze(&setup, &traces, &settings).unwrap();
     let lw = LatticeLongWave::new(
         setup.params.kn,
@@ -505,12 +505,7 @@ points = {}
 /// (c_P, c_S, c_P/c_S, per-receiver P/S ratios) at ξ.
 fn responses_at(text: &str, xi: f64) -> (f64, f64, f64, Vec<f64>) {
     let (setup, traces) = run(text, &[format!("lattice.stiffness_ratio={xi:?}")]);
-    let an = analyze(
-        &setup,
-        &traces,
-        &AnalysisSettings::from_setup(&setup).unwrap(),
-    )
-    .unwrap();
+    let an = analyze(&setup, &traces, &setup.analysis_settings()).unwrap();
     let (p, s) = (velocity(&an.p), velocity(&an.s));
     let ratios = an.ratios_ps.iter().map(|r| r.ratio.unwrap()).collect();
     (p, s, p / s, ratios)
@@ -649,12 +644,7 @@ fn bad_input_gives_clear_errors_or_no_pick_status() {
         &ray(-60.0, [5.0, 5.4].into_iter()),
     );
     let (setup, traces) = run(&close, &[]);
-    let an = analyze(
-        &setup,
-        &traces,
-        &AnalysisSettings::from_setup(&setup).unwrap(),
-    )
-    .unwrap();
+    let an = analyze(&setup, &traces, &setup.analysis_settings()).unwrap();
     for f in [&an.p, &an.s] {
         let FitOutcome::NoFit { reason } = f else {
             panic!("{f:?}")
@@ -675,12 +665,7 @@ fn bad_input_gives_clear_errors_or_no_pick_status() {
     // Traces shorter than the arrival window: the run stops before S reaches the far
     // receivers, which get the status `trace_too_short`, never a number.
     let (setup, traces) = run(&sweep_config(), &["time.duration=3.0".into()]);
-    let an = analyze(
-        &setup,
-        &traces,
-        &AnalysisSettings::from_setup(&setup).unwrap(),
-    )
-    .unwrap();
+    let an = analyze(&setup, &traces, &setup.analysis_settings()).unwrap();
     let far = an.receivers.last().unwrap();
     assert_eq!(far.s.status, PickStatus::TraceTooShort);
     assert_eq!(far.s.time_us, None);

@@ -707,7 +707,7 @@ fn plan_frequencies(
         // at a tenth of c_S so that a flat branch cannot ask for an endless run).
         let vg_floor = fp.vg_s.max(0.1 * plan.c_s_relaxed);
         let needed = tc + r_max / vg_floor + fp.l_s + fp.tau_s + 2.0 * sample_us;
-        fp.duration = plan.setup.raw.time.duration.max(needed);
+        fp.duration = plan.setup.duration.max(needed);
         fp.overrides = vec![
             "source.enabled=true".to_string(),
             "source.wavelet=\"ricker\"".to_string(),
@@ -772,7 +772,7 @@ fn freq_plan(
         k_s,
         vg_p: b.group_velocity(Wave::P, k_p),
         vg_s: b.group_velocity(Wave::S, k_s),
-        duration: plan.setup.raw.time.duration,
+        duration: plan.setup.duration,
         overrides: Vec::new(),
     })
 }

@@ -448,25 +448,6 @@ impl AnalysisSettings {
         }
         Ok(())
     }
-
-    /// The settings of a configuration's `[analysis]` table (defaults when absent).
-    pub fn from_setup(setup: &Setup) -> Result<AnalysisSettings, AnalysisError> {
-        Self::from_raw(&setup.raw)
-    }
-
-    /// The same from the raw configuration.
-    pub fn from_raw(raw: &crate::config::RawConfig) -> Result<AnalysisSettings, AnalysisError> {
-        let s: AnalysisSettings = match &raw.analysis {
-            None => AnalysisSettings::default(),
-            Some(t) => toml::Value::Table(t.clone())
-                .try_into()
-                .map_err(|e: toml::de::Error| {
-                    AnalysisError::Settings(e.to_string().trim().to_string())
-                })?,
-        };
-        s.validate()?;
-        Ok(s)
-    }
 }
 
 /// An analysed receiver, known before the run.

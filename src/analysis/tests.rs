@@ -57,27 +57,3 @@ fn auto_group_prefers_buried_receivers_and_counts_are_known_before_the_run() {
     };
     assert_eq!(responses::receiver_counts(&s, &all), (7, 5));
 }
-
-#[test]
-fn settings_parse_with_defaults_and_name_bad_keys() {
-    let s = setup("[analysis]\ns_pick = { method = \"peak\" }\nps_receivers = \"all\"\n");
-    let st = AnalysisSettings::from_setup(&s).unwrap();
-    assert_eq!(st.s_pick.method, SPickMethod::Peak);
-    assert_eq!(st.s_pick.fraction, 0.25);
-    assert_eq!(st.ps_receivers, ReceiverGroup::All);
-    let s = setup("[analysis]\ns_pick = { fraction = 1.5 }\n");
-    let e = AnalysisSettings::from_setup(&s).unwrap_err().to_string();
-    assert!(
-        e.contains("analysis.s_pick.fraction") && e.contains("(0, 1)"),
-        "{e}"
-    );
-    let s = setup("[analysis]\nps_receiver = \"all\"\n");
-    let e = AnalysisSettings::from_setup(&s).unwrap_err().to_string();
-    assert!(e.contains("ps_receiver"), "{e}");
-    let s = setup("[analysis]\np_pick = { method = \"threshold\", fraction = 0.0 }\n");
-    let e = AnalysisSettings::from_setup(&s).unwrap_err().to_string();
-    assert!(
-        e.contains("p_pick") && e.contains("threshold fraction"),
-        "{e}"
-    );
-}

@@ -66,7 +66,7 @@ pub fn run(a: AnalyzeArgs) -> Result<()> {
     })?;
     let name = cfg_path.display().to_string();
     let setup = config::load(&text, &name, &a.overrides).map_err(|e| InputError(e.to_string()))?;
-    let settings = AnalysisSettings::from_setup(&setup).map_err(|e| InputError(e.to_string()))?;
+    let settings = setup.analysis_settings();
     let tr_path = a.dir.join("traces.csv");
     let body = std::fs::read_to_string(&tr_path)
         .map_err(|e| InputError(format!("cannot read {}: {e}", tr_path.display())))?;

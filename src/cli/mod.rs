@@ -102,6 +102,12 @@ impl ConfigSource {
 
     /// Read, override and validate. Defaults to the paper preset when neither is given.
     pub fn load(&self, default_preset: &str) -> Result<Setup> {
+        let (raw, name) = self.load_raw(default_preset)?;
+        Setup::from_raw(&raw, &name).map_err(input)
+    }
+
+    /// Read and override (not validated), with the name for messages.
+    pub fn load_raw(&self, default_preset: &str) -> Result<(config::RawConfig, String)> {
         let text = match (&self.config, &self.preset) {
             (Some(path), _) => std::fs::read_to_string(path)
                 .map_err(|e| InputError(format!("cannot read config {}: {e}", path.display())))?,
@@ -110,7 +116,8 @@ impl ConfigSource {
                 .to_string(),
         };
         let name = self.display_name(default_preset);
-        config::load(&text, &name, &self.overrides).map_err(input)
+        let raw = config::parse_config(&text, &name, &self.overrides).map_err(input)?;
+        Ok((raw, name))
     }
 }
 
@@ -167,7 +174,7 @@ impl std::fmt::Display for InputError {
 }
 impl std::error::Error for InputError {}
 
-fn input(e: ConfigError) -> anyhow::Error {
+pub(crate) fn input(e: ConfigError) -> anyhow::Error {
     InputError(e.to_string()).into()
 }
 

@@ -145,7 +145,7 @@ pub fn run_inputs(setup: &Setup) -> RunInputs {
         stiffness_ratio: p.ks / p.kn,
         inertia_ratio: p.inertia / (p.mass * p.d * p.d / 8.0),
         zeta: setup.zeta,
-        frequency_mhz: setup.raw.source.frequency,
+        frequency_mhz: setup.source.map_or(f64::NAN, |s| s.wavelet.frequency()),
     }
 }
 

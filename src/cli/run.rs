@@ -8,8 +8,8 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use super::{progress_allowed, ConfigSource, InputError, ThreadArgs};
+use crate::analysis::analyze;
 use crate::analysis::dispersion::phase_at_source_frequency;
-use crate::analysis::{analyze, AnalysisSettings};
 use crate::config::Setup;
 use crate::io::{self, write_atomic};
 use crate::sim::run::{execute, RunOutput};
@@ -33,7 +33,8 @@ pub struct RunArgs {
 
 pub fn run(a: RunArgs) -> Result<()> {
     a.threads.install()?;
-    let setup = a.source.load("paper-table2")?;
+    let (raw, name) = a.source.load_raw("paper-table2")?;
+    let setup = Setup::from_raw(&raw, &name).map_err(super::input)?;
     for w in &setup.warnings {
         eprintln!("warning: {w}");
     }
@@ -44,18 +45,12 @@ pub fn run(a: RunArgs) -> Result<()> {
         ))
         .into());
     }
-    // Analysis settings are checked before the run so a typo costs nothing.
-    let analysis_settings =
-        match setup.raw.analysis {
-            Some(_) => Some(AnalysisSettings::from_setup(&setup).map_err(|e| {
-                InputError(format!("{}: {e}", a.source.display_name("paper-table2")))
-            })?),
-            None => None,
-        };
+    // Analysis settings were checked with the configuration, so a typo costs nothing.
+    let analysis_settings = setup.analysis.clone();
     let out = simulate(&setup, a.quiet)?;
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create {}", a.out.display()))?;
-    write_outputs(&a.out, &setup, &out)?;
+    write_outputs(&a.out, &setup, &raw.to_toml(), &out)?;
     if let Some(settings) = analysis_settings {
         let an = analyze(&setup, &out.traces, &settings)?;
         super::analyze::write_analysis_files(&a.out, &out.traces, &an, &settings, None)?;
@@ -120,7 +115,8 @@ pub fn simulate(setup: &Setup, quiet: bool) -> Result<RunOutput> {
     Ok(result?)
 }
 
-pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
+/// Write a run's files; `config_toml` is the effective configuration.
+pub fn write_outputs(dir: &Path, setup: &Setup, config_toml: &str, out: &RunOutput) -> Result<()> {
     write_atomic(
         &dir.join("traces.csv"),
         io::traces_csv(&out.traces).as_bytes(),
@@ -132,7 +128,7 @@ pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
             io::vtk::snapshot_vtu(&setup.lattice, snap).as_bytes(),
         )?;
     }
-    write_atomic(&dir.join("config.toml"), setup.effective_toml().as_bytes())?;
+    write_atomic(&dir.join("config.toml"), config_toml.as_bytes())?;
     write_atomic(&dir.join("run.json"), run_json(setup, out).as_bytes())?;
     Ok(())
 }

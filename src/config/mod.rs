@@ -4,10 +4,16 @@
 //! mg·mm²; density kg/m³ of the 2D cell at 1 m thickness. Every physical field's unit is stated
 //! on the field. Validation happens once, here; everything downstream trusts a `Setup`.
 
+mod dakota;
+mod overrides;
 mod raw;
 
+pub use dakota::{DriverSettings, ResultsFormatKind};
+
+pub use overrides::{Key, Override, Value, ALTERNATIVE_KEYS, SECTIONS};
 pub use raw::*;
 
+use crate::analysis::AnalysisSettings;
 use crate::bloch::LatticeParams;
 use crate::error::ConfigError;
 use crate::lattice::{Domain, EdgeCondition, Lattice, SQRT3_2};
@@ -35,90 +41,49 @@ pub fn preset_text(name: &str) -> Result<&'static str, ConfigError> {
         })
 }
 
-/// Parse TOML text into a value tree, apply `key=value` overrides, and deserialise.
-/// `source_name` names the file or preset in messages.
+/// Parse TOML text into a typed configuration and apply `overrides`. `source_name` names
+/// the file or preset in messages.
+pub fn parse_raw(
+    text: &str,
+    source_name: &str,
+    overrides: &[Override],
+) -> Result<RawConfig, ConfigError> {
+    let parse_err = |e: toml::de::Error| ConfigError::Parse {
+        source_name: source_name.into(),
+        message: clean(&e),
+    };
+    if overrides.is_empty() {
+        // Straight from the text, so schema errors carry the line and column.
+        return toml::from_str(text).map_err(parse_err);
+    }
+    // Through the value tree, so that an override may supply what the text lacks.
+    let mut tree: toml::Value = toml::from_str(text).map_err(parse_err)?;
+    for o in overrides {
+        o.set_in(&mut tree)?;
+    }
+    from_tree(tree, source_name)
+}
+
+/// Parse TOML text and apply `--set` texts (each parsed once by [`Override::parse`]).
 pub fn parse_config(
     text: &str,
     source_name: &str,
     overrides: &[String],
 ) -> Result<RawConfig, ConfigError> {
-    if overrides.is_empty() {
-        // Straight from the text, so schema errors carry the line and column.
-        return toml::from_str(text).map_err(|e| ConfigError::Parse {
-            source_name: source_name.into(),
-            message: clean(&e),
-        });
-    }
-    let mut value: toml::Value = toml::from_str(text).map_err(|e| ConfigError::Parse {
-        source_name: source_name.into(),
-        message: clean(&e),
-    })?;
-    for a in overrides {
-        apply_override(&mut value, a)?;
-    }
-    let raw: RawConfig = value
-        .try_into()
+    parse_raw(text, source_name, &Override::parse_all(overrides)?)
+}
+
+/// Deserialise a value tree.
+fn from_tree(tree: toml::Value, source_name: &str) -> Result<RawConfig, ConfigError> {
+    tree.try_into()
         .map_err(|e: toml::de::Error| ConfigError::Parse {
             source_name: source_name.into(),
             message: clean(&e),
-        })?;
-    Ok(raw)
+        })
 }
 
 fn clean(e: &toml::de::Error) -> String {
     e.to_string().trim_end().to_string()
-}
-
-/// Pairs of keys of which a configuration gives one: (`lattice.mass`, `lattice.density`), …
-pub const ALTERNATIVE_KEYS: &[(&str, &str)] = &[
-    ("mass", "density"),
-    ("inertia", "inertia_ratio"),
-    ("stiffness_ratio", "shear_stiffness"),
-];
-
-/// Set `section.key = value` in a TOML tree. The value is parsed as TOML (number, bool,
-/// string, array, inline table); anything that does not parse is taken as a string.
-pub fn apply_override(root: &mut toml::Value, assignment: &str) -> Result<(), ConfigError> {
-    let err = |m: &str| ConfigError::Override {
-        assignment: assignment.into(),
-        message: m.into(),
-    };
-    let (key, val) = assignment
-        .split_once('=')
-        .ok_or_else(|| err("expected key=value"))?;
-    let key = key.trim();
-    if key.is_empty() || key.split('.').any(|p| p.trim().is_empty()) {
-        return Err(err("empty key"));
-    }
-    let parsed: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", val.trim())) {
-        Ok(mut t) => t
-            .remove("v")
-            .unwrap_or(toml::Value::String(val.trim().into())),
-        Err(_) => toml::Value::String(val.trim().into()),
-    };
-    let parts: Vec<&str> = key.split('.').map(str::trim).collect();
-    let mut cur = root;
-    for (n, part) in parts.iter().enumerate() {
-        let table = cur
-            .as_table_mut()
-            .ok_or_else(|| err("the path goes through a non-table value"))?;
-        if n + 1 == parts.len() {
-            // Setting one of two alternative keys replaces the other.
-            for (a, b) in ALTERNATIVE_KEYS {
-                if *part == *a {
-                    table.remove(*b);
-                } else if *part == *b {
-                    table.remove(*a);
-                }
-            }
-            table.insert((*part).to_string(), parsed);
-            return Ok(());
-        }
-        cur = table
-            .entry((*part).to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    }
-    Ok(())
 }
 
 /// A receiver after snapping to a node.
@@ -139,8 +104,6 @@ pub struct Receiver {
 /// A validated run.
 #[derive(Debug, Clone)]
 pub struct Setup {
-    /// The effective configuration (after presets and overrides).
-    pub raw: RawConfig,
     pub params: LatticeParams,
     pub lattice: Lattice,
     pub edge: EdgeCondition,
@@ -158,6 +121,12 @@ pub struct Setup {
     /// Snapshot steps with their requested times (µs).
     pub snapshots: Vec<(u64, f64)>,
     pub energy_samples: u32,
+    /// Simulated duration (µs) as configured (`steps · dt` is it rounded to whole steps).
+    pub duration: f64,
+    /// The `[analysis]` table, validated; `None` when the configuration has none.
+    pub analysis: Option<AnalysisSettings>,
+    /// The `[dakota]` table, validated; `None` when the configuration has none.
+    pub dakota: Option<DriverSettings>,
     /// Non-fatal remarks (for stderr).
     pub warnings: Vec<String>,
 }
@@ -222,7 +191,7 @@ impl V<'_> {
 
 impl Setup {
     /// Validate a raw configuration. `source_name` names the file or preset in messages.
-    pub fn from_raw(raw: RawConfig, source_name: &str) -> Result<Setup, ConfigError> {
+    pub fn from_raw(raw: &RawConfig, source_name: &str) -> Result<Setup, ConfigError> {
         let v = V { src: source_name };
         if raw.version != 1 {
             return Err(v.err("version", raw.version, "only version 1 is supported"));
@@ -571,6 +540,7 @@ impl Setup {
         if energy_samples > 100_000 {
             return Err(v.err("output.energy_samples", energy_samples, "must be ≤ 100000"));
         }
+        check_sections(raw, source_name)?;
         Ok(Setup {
             params,
             lattice,
@@ -586,7 +556,9 @@ impl Setup {
             snapshots,
             energy_samples,
             warnings,
-            raw,
+            duration,
+            analysis: raw.analysis.clone(),
+            dakota: raw.dakota.clone(),
         })
     }
 
@@ -606,15 +578,37 @@ impl Setup {
         }
     }
 
-    /// The effective configuration as TOML.
-    pub fn effective_toml(&self) -> String {
-        toml::to_string_pretty(&self.raw).unwrap_or_default()
+    /// The analysis settings: the `[analysis]` table, or the defaults when there is none.
+    pub fn analysis_settings(&self) -> AnalysisSettings {
+        self.analysis.clone().unwrap_or_default()
+    }
+}
+
+/// Check the `[analysis]` and `[dakota]` tables (their types were checked when parsed).
+pub fn check_sections(raw: &RawConfig, source_name: &str) -> Result<(), ConfigError> {
+    let err = |message: String| ConfigError::Parse {
+        source_name: source_name.into(),
+        message,
+    };
+    if let Some(a) = &raw.analysis {
+        a.validate().map_err(|e| err(e.to_string()))?;
+    }
+    if let Some(d) = &raw.dakota {
+        d.validate().map_err(|m| err(format!("[dakota]: {m}")))?;
+    }
+    Ok(())
+}
+
+impl RawConfig {
+    /// The configuration as TOML (what `mlsm run` writes as config.toml).
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).unwrap_or_default()
     }
 }
 
 /// Parse and validate in one go.
 pub fn load(text: &str, source_name: &str, overrides: &[String]) -> Result<Setup, ConfigError> {
-    Setup::from_raw(parse_config(text, source_name, overrides)?, source_name)
+    Setup::from_raw(&parse_config(text, source_name, overrides)?, source_name)
 }
 
 #[cfg(test)]

@@ -2,6 +2,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::DriverSettings;
+use crate::analysis::AnalysisSettings;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawConfig {
@@ -20,12 +23,12 @@ pub struct RawConfig {
     pub receivers: RawReceivers,
     #[serde(default)]
     pub output: RawOutput,
-    /// Analysis settings (used by the analysis layer when present).
+    /// Analysis settings (`mlsm run` analyses the traces when the table is present).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub analysis: Option<toml::Table>,
+    pub analysis: Option<AnalysisSettings>,
     /// Dakota driver settings (variable and response mapping).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub dakota: Option<toml::Table>,
+    pub dakota: Option<DriverSettings>,
 }
 
 fn one() -> u32 {

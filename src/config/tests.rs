@@ -87,3 +87,140 @@ fn explicit_dt_above_critical_is_refused_with_both_numbers() {
     let ok = load(paper(), "p", &[format!("time.dt={}", 0.999 * s.dt_crit)]);
     assert!(ok.is_ok());
 }
+
+#[test]
+fn analysis_settings_parse_with_defaults_and_name_bad_keys() {
+    use crate::analysis::{ReceiverGroup, SPickMethod};
+    let with = |extra: &str| load(&format!("{}\n[analysis]\n{extra}", paper()), "test", &[]);
+    let st = with("s_pick = { method = \"peak\" }\nps_receivers = \"all\"\n")
+        .unwrap()
+        .analysis_settings();
+    assert_eq!(st.s_pick.method, SPickMethod::Peak);
+    assert_eq!(st.s_pick.fraction, 0.25);
+    assert_eq!(st.ps_receivers, ReceiverGroup::All);
+    let e = with("s_pick = { fraction = 1.5 }\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("analysis.s_pick.fraction") && e.contains("(0, 1)"),
+        "{e}"
+    );
+    let e = with("ps_receiver = \"all\"\n").unwrap_err().to_string();
+    assert!(e.contains("ps_receiver"), "{e}");
+    let e = with("p_pick = { method = \"threshold\", fraction = 0.0 }\n")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("p_pick") && e.contains("threshold fraction"),
+        "{e}"
+    );
+    // `--set` reaches the typed table too.
+    let s = load(paper(), "p", &["analysis.min_distance=2.5".into()]).unwrap();
+    assert_eq!(s.analysis_settings().min_distance, 2.5);
+}
+
+#[test]
+fn typed_overrides_equal_text_overrides_and_keep_the_other_keys() {
+    let raw = parse_raw(paper(), "p", &[]).unwrap();
+    let typed = raw
+        .with(
+            &[
+                Override::new("lattice.inertia_ratio", 1.5).unwrap(),
+                Override::new("source.wavelet", "cosine").unwrap(),
+                Override::new("time.allow_unstable", true).unwrap(),
+            ],
+            "p",
+        )
+        .unwrap();
+    let text = parse_config(
+        paper(),
+        "p",
+        &[
+            "lattice.inertia_ratio=1.5".into(),
+            "source.wavelet=cosine".into(),
+            "time.allow_unstable=true".into(),
+        ],
+    )
+    .unwrap();
+    assert_eq!(typed, text);
+    // The alternative `inertia` is gone, everything else is the preset's.
+    assert_eq!(typed.lattice.inertia, None);
+    assert_eq!(typed.lattice.inertia_ratio, Some(1.5));
+    assert_eq!(typed.lattice.mass, raw.lattice.mass);
+    assert_eq!(typed.receivers, raw.receivers);
+    // The base is untouched, and a failed override leaves a configuration as it was.
+    assert_eq!(raw.lattice.inertia, Some(0.04));
+    let mut r = raw.clone();
+    let e = r
+        .apply(&[Override::new("lattice.bogus", 1.0).unwrap()], "p")
+        .unwrap_err()
+        .to_string();
+    assert!(e.starts_with("p: ") && e.contains("bogus"), "{e}");
+    assert_eq!(r, raw);
+}
+
+#[test]
+fn override_keys_and_values_are_checked() {
+    for (text, needle) in [
+        ("lattice.spacing", "expected key=value"),
+        ("=1", "empty key"),
+        ("lattice..spacing=1", "empty key"),
+        ("latice.spacing=1", "unknown section `latice`"),
+    ] {
+        let e = Override::parse(text).unwrap_err().to_string();
+        assert!(e.contains(needle) && e.contains(text), "{text}: {e}");
+    }
+    let o = Override::parse("receivers.points = [[1.0, -2.0]]").unwrap();
+    assert_eq!(o.key.to_string(), "receivers.points");
+    assert!(matches!(o.value, Value::Toml(_)));
+    assert_eq!(Override::parse("a.b=x").unwrap_err().to_string(), "--set a.b=x: unknown section `a`; allowed: version, lattice, boundary, damping, time, source, receivers, output, analysis, dakota");
+    // A NaN is a number, refused by the range check of its key (not a type error).
+    let e = load(paper(), "p", &["damping.zeta=nan".into()])
+        .unwrap_err()
+        .to_string();
+    assert_eq!(e, "p: `damping.zeta` = NaN: must be in [0, 1]");
+    let raw = parse_raw(paper(), "p", &[]).unwrap();
+    let nan = raw
+        .with(
+            &[Override::new("lattice.stiffness_ratio", f64::NAN).unwrap()],
+            "p",
+        )
+        .unwrap();
+    let e = Setup::from_raw(&nan, "p").unwrap_err().to_string();
+    assert!(
+        e.contains("lattice.stiffness_ratio") && e.contains("NaN"),
+        "{e}"
+    );
+}
+
+#[test]
+fn dakota_table_is_typed_and_checked() {
+    let with = |extra: &str| load(&format!("{}\n[dakota]\n{extra}", paper()), "d.toml", &[]);
+    let s =
+        with("variables = { xi = \"lattice.stiffness_ratio\" }\nresponses = [\"c_p\"]\n").unwrap();
+    let d = s.dakota.unwrap();
+    assert_eq!(d.responses, vec!["c_p".to_string()]);
+    assert_eq!(d.fd_step, 1e-3);
+    for (extra, needle) in [
+        (
+            "responses = [\"c_q\"]\n",
+            "`responses[0]` = \"c_q\": unknown response",
+        ),
+        ("fd_step = 0.7\n", "`fd_step` = 0.7: must be in (0, 0.5)"),
+        (
+            "targets = { ratio = -1.0 }\n",
+            "`targets.ratio` = -1: must be finite and > 0",
+        ),
+        (
+            "variables = { xi = \"latice.x\" }\n",
+            "`variables.xi` = \"latice.x\": unknown section",
+        ),
+        ("fd_stp = 0.1\n", "unknown field `fd_stp`"),
+    ] {
+        let e = with(extra).unwrap_err().to_string();
+        assert!(
+            e.starts_with("d.toml: ") && e.contains(needle),
+            "{extra}: {e}"
+        );
+    }
+}

@@ -164,8 +164,13 @@ fn speeds(p: &LatticeParams) -> (f64, f64, f64) {
 
 /// Wavelet centre t_c (µs) and frequency f (MHz) of the setup's source.
 fn source_timing(setup: &Setup) -> (f64, f64) {
-    let s = &setup.raw.source;
-    (0.5 * s.period + s.delay, s.frequency)
+    match setup.source {
+        Some(s) => (
+            crate::analysis::wavelet_centre(&s.wavelet),
+            s.wavelet.frequency(),
+        ),
+        None => (f64::NAN, f64::NAN),
+    }
 }
 
 /// The u_y snapshot of a run as a field panel (coordinates in mm).

@@ -31,7 +31,7 @@ use rayon::prelude::*;
 use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
 use crate::analysis::dispersion::{Branches, Wave};
 use crate::analysis::spectra::{receiver_spectra, Component};
-use crate::analysis::{analyze, window_speeds, Analysis, AnalysisSettings};
+use crate::analysis::{analyze, window_speeds, Analysis};
 use crate::bloch::LatticeParams;
 use crate::config::{self, Setup};
 use crate::plot::{
@@ -262,7 +262,7 @@ impl Run {
     }
 
     fn analysis(&self, study: &str) -> Result<Analysis, ReproduceError> {
-        let settings = AnalysisSettings::from_setup(&self.setup).map_err(|e| fail(study, e))?;
+        let settings = self.setup.analysis_settings();
         analyze(&self.setup, &self.out.traces, &settings).map_err(|e| fail(study, e))
     }
 }
@@ -853,7 +853,10 @@ pub fn fig04_05(scale: Scale) -> Result<StudyOutput, ReproduceError> {
         "Model: {}; d = {} mm, R = {} mm, absorbing arc, Δt = 10 ns, 10 µs, ζ = 0.",
         scale_note(scale),
         runs[0].setup.params.d,
-        runs[0].setup.raw.lattice.radius.unwrap_or(f64::NAN)
+        match runs[0].setup.lattice.domain {
+            crate::lattice::Domain::HalfDisc { radius } => radius,
+            _ => f64::NAN,
+        }
     );
     out.markdown = md;
     Ok(out)
