@@ -38,7 +38,7 @@ pub use crate::config::{DriverSettings, ResultsFormatKind};
 use crate::dakota::params::{Evaluation, VarValue};
 use crate::dakota::results::Responses;
 use crate::error::ConfigError;
-use crate::sim::run::{execute, Traces};
+use crate::sim::run::Traces;
 
 /// A setup error: no results file is written.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -192,7 +192,7 @@ impl Driver {
 
     /// Response values of a validated setup: `Err(reason)` is a physical failure.
     pub fn values_of(&self, setup: &Setup) -> Result<Result<Vec<f64>, String>, SetupError> {
-        let out = match execute(setup, |_, _| {}) {
+        let out = match setup.run(|_, _| {}) {
             Ok(o) => o,
             Err(e) => return Ok(Err(e.to_string())),
         };

@@ -18,7 +18,8 @@
 //! - [`calibrate`]: `mlsm calibrate`, the built-in NL2SOL fallback running a deck's driver as Dakota does.
 //! - [`signal`]: spectra, arrival picking, regressions.
 //! - [`theory`]: modified couple stress theory, lattice long-wave relations, Rayleigh speed.
-//! - [`analysis`]: traces → picks, velocities, ratios, responses; the dispersion study.
+//! - [`analysis`]: traces → picks, velocities, ratios, responses; the dispersion measurement.
+//! - [`study`]: the dispersion study's runs (configuration → one run per frequency → analysis).
 //! - [`driver`]: the Dakota analysis driver's logic; [`calibrate`]: the built-in fallback.
 //! - [`fem`]: the P1-triangle FEM cross-check; [`plot`]: figures (PNG/SVG, embedded font).
 //! - [`reproduce`]: the paper reproduction studies (data, figures, report rows; no I/O).
@@ -44,4 +45,5 @@ pub mod plot;
 pub mod reproduce;
 pub mod signal;
 pub mod sim;
+pub mod study;
 pub mod theory;

@@ -8,12 +8,13 @@
 use std::path::Path;
 use std::process::Command;
 
-use mlsm::analysis::dispersion::{run_study, DispersionError, DispersionOptions, Eq32Outcome};
+use mlsm::analysis::dispersion::{DispersionError, DispersionOptions, Eq32Outcome};
 use mlsm::analysis::spectra::{receiver_spectra, Component};
 use mlsm::analysis::{analyze, AnalysisSettings, FitOutcome, ReceiverGroup};
 use mlsm::config::{self, Setup};
 use mlsm::signal::PickStatus;
-use mlsm::sim::run::{execute, Traces};
+use mlsm::sim::run::Traces;
+use mlsm::study::run_study;
 use mlsm::theory::{rayleigh_speed, LatticeLongWave, RotationLimit};
 
 fn mlsm() -> Command {
@@ -33,7 +34,7 @@ fn ray(deg: f64, r: impl Iterator<Item = f64>) -> String {
 
 fn run(text: &str, overrides: &[String]) -> (Setup, Traces) {
     let setup = config::load(text, "test config", overrides).unwrap();
-    let out = execute(&setup, |_, _| {}).unwrap();
+    let out = setup.run(|_, _| {}).unwrap();
     (setup, out.traces)
 }
 

@@ -1,12 +1,11 @@
 //! Physics checks of whole runs through the library: absorbing edges.
 
 use mlsm::config;
-use mlsm::sim::run::execute;
 
 fn trace(overrides: &[&str], rec: usize) -> (Vec<f64>, Vec<f64>) {
     let ov: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     let setup = config::load(config::preset_text("quick").unwrap(), "quick", &ov).unwrap();
-    let out = execute(&setup, |_, _| {}).unwrap();
+    let out = setup.run(|_, _| {}).unwrap();
     (out.traces.times.clone(), out.traces.component(rec, 1))
 }
 

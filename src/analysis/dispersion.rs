@@ -13,7 +13,7 @@
 //! # Receivers and Bloch branches
 //! The receivers are the base configuration's buried receivers (not on the free surface),
 //! which must lie on one ray from the source (directions within 2°). Along the ray's
-//! direction α the exact branches come from [`LatticeParams::modes`]: P is the mode whose
+//! direction α the exact branches come from [`crate::bloch::LatticeParams::modes`] ([`Branches`]): P is the mode whose
 //! displacement is most nearly parallel to k, S the lower of the other two. A branch is
 //! followed from k = 0 to the Brillouin-zone edge along α,
 //! k_edge = (2π/(√3 d))/cos δ, with δ (|δ| ≤ 30°) the angle from α to the nearest M
@@ -50,17 +50,15 @@
 //! the comparison length `mcst_l_mm` (the paper's l = 71.32 µm by default; not a target).
 
 use num_complex::Complex;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::{wavelet_centre, AnalysisError};
-use crate::bloch::{LatticeParams, Modes};
-use crate::config::{self, Setup};
+use super::{wavelet_centre, AnalysisError, AnalysisInput};
+pub use crate::bloch::{Branches, Wave};
 use crate::error::{ConfigError, PhysicalFailure};
 use crate::signal::{
     fit_eq32, linear_fit, rotate_to_ray, DispersionPoint, Eq32Fit, Eq32FitOptions,
 };
-use crate::sim::run::{execute, Traces};
+use crate::sim::run::Traces;
 use crate::theory::{CoupleStress, LatticeLongWave, RotationLimit};
 
 const TWO_PI: f64 = 2.0 * std::f64::consts::PI;
@@ -151,23 +149,6 @@ impl DispersionError {
                 | DispersionError::Analysis { .. }
                 | DispersionError::Config(ConfigError::Unstable { .. })
         )
-    }
-}
-
-/// Which wave.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-pub enum Wave {
-    P,
-    S,
-}
-
-impl Wave {
-    /// "P" or "S".
-    pub fn name(self) -> &'static str {
-        match self {
-            Wave::P => "P",
-            Wave::S => "S",
-        }
     }
 }
 
@@ -279,213 +260,11 @@ pub struct DispersionStudy {
     pub curves: Vec<CurvePoint>,
 }
 
-/// The exact branches of a lattice along one direction.
-#[derive(Debug, Clone)]
-pub struct Branches {
-    params: LatticeParams,
-    /// Direction (rad).
-    angle: f64,
-    /// Zone edge along it (1/mm).
-    pub k_edge: f64,
-    /// ω of P and S on the grid k_edge·i/BRANCH_GRID, i = 1…BRANCH_GRID (computed once, on
-    /// first use: cut-offs and k(ω) both need it).
-    grid: std::sync::OnceLock<[Vec<f64>; 2]>,
-    /// The refined (cut-off, k) of P and S, computed once.
-    peaks: std::sync::OnceLock<[(f64, f64); 2]>,
-}
-
-/// Grid used to follow a branch from 0 to the zone edge (brackets for the cut-off, refined by
-/// golden-section search, and for k(ω), refined by bisection).
-const BRANCH_GRID: usize = 128;
-
-impl Branches {
-    /// Branches along `angle` (radians from +x).
-    pub fn new(params: LatticeParams, angle: f64) -> Branches {
-        let sixty = std::f64::consts::FRAC_PI_3;
-        let rel = (angle - std::f64::consts::FRAC_PI_6).rem_euclid(sixty);
-        let delta = if rel > 0.5 * sixty { rel - sixty } else { rel };
-        let k_m = TWO_PI / (3f64.sqrt() * params.d);
-        Branches {
-            params,
-            angle,
-            k_edge: k_m / delta.cos(),
-            grid: std::sync::OnceLock::new(),
-            peaks: std::sync::OnceLock::new(),
-        }
-    }
-
-    /// The branch `wave` on the grid (index i − 1 holds k = k_edge·i/BRANCH_GRID).
-    fn grid(&self, wave: Wave) -> &[f64] {
-        let g = self.grid.get_or_init(|| {
-            let k = |i: usize| self.k_edge * i as f64 / BRANCH_GRID as f64;
-            [
-                (1..=BRANCH_GRID)
-                    .map(|i| self.omega(Wave::P, k(i)))
-                    .collect(),
-                (1..=BRANCH_GRID)
-                    .map(|i| self.omega(Wave::S, k(i)))
-                    .collect(),
-            ]
-        });
-        match wave {
-            Wave::P => &g[0],
-            Wave::S => &g[1],
-        }
-    }
-
-    /// The three modes at wave number `k` (1/mm) along the direction and the index of the
-    /// P-like one: the mode whose displacement is most nearly parallel to k.
-    fn classified(&self, k: f64) -> (Modes, usize) {
-        let (c, s) = (self.angle.cos(), self.angle.sin());
-        let m = self.params.modes(k * c, k * s);
-        let mut frac = [0.0f64; 3];
-        for j in 0..3 {
-            let (ux, uy) = (m.vectors[(0, j)], m.vectors[(1, j)]);
-            let along: Complex<f64> = ux * c + uy * s;
-            let tot = ux.norm_sqr() + uy.norm_sqr();
-            frac[j] = if tot > 0.0 {
-                along.norm_sqr() / tot
-            } else {
-                0.0
-            };
-        }
-        let mut p = 0;
-        for j in 1..3 {
-            if frac[j] > frac[p] {
-                p = j;
-            }
-        }
-        (m, p)
-    }
-
-    /// ω (rad/µs) of `wave` at wave number `k` (1/mm) along the direction.
-    pub fn omega(&self, wave: Wave, k: f64) -> f64 {
-        let (m, p) = self.classified(k);
-        match wave {
-            Wave::P => m.omega[p],
-            // Ascending order: the first mode that is not P is the lower of the other two.
-            Wave::S => m.omega[if p == 0 { 1 } else { 0 }],
-        }
-    }
-
-    /// The two non-P frequencies (rad/µs) at `k`, ascending: the lower S branch and the
-    /// upper (optical) one.
-    pub fn non_p_omegas(&self, k: f64) -> [f64; 2] {
-        let (m, p) = self.classified(k);
-        let mut o = (0..3).filter(|&j| j != p).map(|j| m.omega[j]);
-        let (a, b) = (o.next().unwrap_or(f64::NAN), o.next().unwrap_or(f64::NAN));
-        [a.min(b), a.max(b)]
-    }
-
-    /// Largest ω on the grid from 0 to the zone edge (rad/µs) and the grid index it is at.
-    fn top(&self, wave: Wave) -> (f64, usize) {
-        let mut best = (0.0, 0);
-        for (i, &w) in self.grid(wave).iter().enumerate() {
-            if w > best.0 {
-                best = (w, i + 1);
-            }
-        }
-        best
-    }
-
-    /// The branch's cut-off (rad/µs): its largest ω along the direction.
-    pub fn cutoff(&self, wave: Wave) -> f64 {
-        self.peak(wave).0
-    }
-
-    /// The cut-off and the wave number (1/mm) where the branch reaches it.
-    fn peak(&self, wave: Wave) -> (f64, f64) {
-        let p = self
-            .peaks
-            .get_or_init(|| [self.find_peak(Wave::P), self.find_peak(Wave::S)]);
-        match wave {
-            Wave::P => p[0],
-            Wave::S => p[1],
-        }
-    }
-
-    fn find_peak(&self, wave: Wave) -> (f64, f64) {
-        let (w, imax) = self.top(wave);
-        if imax == BRANCH_GRID {
-            return (w, self.k_edge); // rising all the way: the top is at the zone edge
-        }
-        // Golden-section search for the maximum between the grid's neighbours of the top.
-        let k_at = |i: usize| self.k_edge * i as f64 / BRANCH_GRID as f64;
-        let (mut a, mut b) = (k_at(imax - 1), k_at(imax + 1));
-        let g = 0.5 * (5f64.sqrt() - 1.0);
-        let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-        let (mut fc, mut fd) = (self.omega(wave, c), self.omega(wave, d));
-        for _ in 0..60 {
-            if fc > fd {
-                b = d;
-                d = c;
-                fd = fc;
-                c = b - g * (b - a);
-                fc = self.omega(wave, c);
-            } else {
-                a = c;
-                c = d;
-                fc = fd;
-                d = a + g * (b - a);
-                fd = self.omega(wave, d);
-            }
-        }
-        if w >= fc.max(fd) {
-            (w, k_at(imax))
-        } else if fc > fd {
-            (fc, c)
-        } else {
-            (fd, d)
-        }
-    }
-
-    /// The smallest k (1/mm) with ω(k) = `omega` on the rising part of the branch, or `None`
-    /// at or above the cut-off.
-    pub fn k_of(&self, wave: Wave, omega: f64) -> Option<f64> {
-        if !(omega.is_finite() && omega > 0.0) {
-            return None;
-        }
-        let (_, imax) = self.top(wave);
-        let (cut, k_peak) = self.peak(wave);
-        if omega >= cut {
-            return None;
-        }
-        let k_at = |i: usize| self.k_edge * i as f64 / BRANCH_GRID as f64;
-        let grid = self.grid(wave);
-        // Bracket on the rising part: the first grid point at or above ω, or, when ω lies
-        // between the grid's top and the refined cut-off, the peak itself.
-        let (mut a, mut b) = match (1..=imax).find(|&i| grid[i - 1] >= omega) {
-            Some(hi) => (k_at(hi - 1), k_at(hi)),
-            None => (k_at(imax - 1), k_peak),
-        };
-        for _ in 0..200 {
-            let m = 0.5 * (a + b);
-            if m <= a || m >= b {
-                break;
-            }
-            if self.omega(wave, m) < omega {
-                a = m;
-            } else {
-                b = m;
-            }
-        }
-        Some(0.5 * (a + b))
-    }
-
-    /// Group velocity dω/dk (km/s) at wave number `k` (central difference, step 1e-5·k_edge).
-    pub fn group_velocity(&self, wave: Wave, k: f64) -> f64 {
-        let h = 1e-5 * self.k_edge;
-        let lo = (k - h).max(0.0);
-        let hi = (k + h).min(self.k_edge);
-        (self.omega(wave, hi) - self.omega(wave, lo)) / (hi - lo)
-    }
-}
-
 /// A receiver of the ray: (index in the setup, id, distance from the source (mm)).
 type RayReceiver = (usize, String, f64);
 
 /// The buried receivers of a setup, by distance, and the ray's direction (rad).
-fn line_receivers(setup: &Setup) -> Result<(Vec<RayReceiver>, f64), DispersionError> {
+fn line_receivers(setup: &AnalysisInput) -> Result<(Vec<RayReceiver>, f64), DispersionError> {
     let src = setup.source.ok_or(DispersionError::NoSource)?;
     let (sx, sy) = setup.lattice.position(src.node);
     let surface_row = setup.lattice.surface_row.map(|r| r as isize);
@@ -565,7 +344,7 @@ fn windowed_coefficient(
 }
 
 struct Plan<'a> {
-    setup: &'a Setup,
+    setup: AnalysisInput<'a>,
     receivers: Vec<RayReceiver>,
     branches: Branches,
     c_s_relaxed: f64,
@@ -587,49 +366,88 @@ struct FreqPlan {
     vg_p: f64,
     vg_s: f64,
     duration: f64,
-    overrides: Vec<String>,
 }
 
-/// Run the study on the configuration `text` (named `name` in messages) with `overrides`.
-/// `progress` receives one line per finished frequency.
-pub fn run_study(
-    text: &str,
-    name: &str,
-    overrides: &[String],
-    options: &DispersionOptions,
-    progress: &(dyn Fn(&str) + Sync),
-) -> Result<DispersionStudy, DispersionError> {
-    let base = prepare(text, name, overrides, options)?;
-    let plan = plan_for(&base)?;
-    let freq_plans = plan_frequencies(&plan, options)?;
-    let n = freq_plans.len();
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<Result<FrequencyResult, DispersionError>> = freq_plans
-        .par_iter()
-        .map(|fp| {
-            let mut ov = overrides.to_vec();
-            ov.extend(fp.overrides.iter().cloned());
-            let setup = config::load(text, name, &ov)?;
-            let out = execute(&setup, |_, _| {}).map_err(|failure| DispersionError::Run {
-                f_mhz: fp.f,
-                failure,
-            })?;
-            let res = measure(&plan, fp, &setup, &out.traces, options, Separation::Time)?;
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress(&format!(
-                "dispersion: {} MHz done ({k}/{n}): c_P = {}, c_S = {} km/s",
-                fp.f,
-                fmt_opt(res.p.c_km_s),
-                fmt_opt(res.s.c_km_s)
-            ));
-            Ok(res)
+/// One run of the study: a Ricker source of centre frequency `f_mhz` with period and delay
+/// 1/f (module docs), for `duration_us`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RickerRun {
+    pub f_mhz: f64,
+    pub period_us: f64,
+    pub delay_us: f64,
+    pub duration_us: f64,
+}
+
+/// The study before its runs: the base run's ray, branches and speeds, and per frequency the
+/// run to make ([`StudyPlan::runs`]). Whoever runs them (the configuration layer, which
+/// turns a [`RickerRun`] into overrides of the base) hands each run's traces to
+/// [`StudyPlan::measure`] and all results to [`StudyPlan::finish`].
+pub struct StudyPlan<'a> {
+    plan: Plan<'a>,
+    freqs: Vec<FreqPlan>,
+    options: DispersionOptions,
+}
+
+impl<'a> StudyPlan<'a> {
+    /// Check the options and plan the study on the base run `base`.
+    pub fn new(
+        base: impl Into<AnalysisInput<'a>>,
+        options: &DispersionOptions,
+    ) -> Result<StudyPlan<'a>, DispersionError> {
+        options.check()?;
+        let plan = plan_for(base.into())?;
+        let freqs = plan_frequencies(&plan, options)?;
+        Ok(StudyPlan {
+            plan,
+            freqs,
+            options: options.clone(),
         })
-        .collect();
-    let mut frequencies = Vec::with_capacity(n);
-    for r in results {
-        frequencies.push(r?);
     }
-    Ok(finish(plan, frequencies, options))
+
+    /// The runs, one per frequency, in the order of the options.
+    pub fn runs(&self) -> Vec<RickerRun> {
+        self.freqs
+            .iter()
+            .map(|fp| RickerRun {
+                f_mhz: fp.f,
+                period_us: 1.0 / fp.f,
+                delay_us: 1.0 / fp.f,
+                duration_us: fp.duration,
+            })
+            .collect()
+    }
+
+    /// Measure run `k` (of [`StudyPlan::runs`]) from its setup and traces.
+    pub fn measure<'b>(
+        &self,
+        k: usize,
+        run: impl Into<AnalysisInput<'b>>,
+        traces: &Traces,
+    ) -> Result<FrequencyResult, DispersionError> {
+        measure(
+            &self.plan,
+            &self.freqs[k],
+            &run.into(),
+            traces,
+            &self.options,
+            Separation::Time,
+        )
+    }
+
+    /// The study from the results of every run, in order.
+    pub fn finish(self, frequencies: Vec<FrequencyResult>) -> DispersionStudy {
+        finish(self.plan, frequencies, &self.options)
+    }
+}
+
+/// A progress line for a finished frequency.
+pub fn progress_line(res: &FrequencyResult, done: usize, total: usize) -> String {
+    format!(
+        "dispersion: {} MHz done ({done}/{total}): c_P = {}, c_S = {} km/s",
+        res.f_mhz,
+        fmt_opt(res.p.c_km_s),
+        fmt_opt(res.s.c_km_s)
+    )
 }
 
 fn fmt_opt(v: Option<f64>) -> String {
@@ -637,44 +455,42 @@ fn fmt_opt(v: Option<f64>) -> String {
         .unwrap_or_else(|| "none".into())
 }
 
-fn prepare(
-    text: &str,
-    name: &str,
-    overrides: &[String],
-    options: &DispersionOptions,
-) -> Result<Setup, DispersionError> {
-    if options.freqs_mhz.is_empty() {
-        return Err(DispersionError::NoFrequencies);
-    }
-    for (index, &value) in options.freqs_mhz.iter().enumerate() {
-        if !(value.is_finite() && value > 0.0) {
-            return Err(DispersionError::BadFrequency {
-                index: index + 1,
-                value,
-            });
+impl DispersionOptions {
+    /// Check the frequencies and the window and MCST options.
+    pub fn check(&self) -> Result<(), DispersionError> {
+        if self.freqs_mhz.is_empty() {
+            return Err(DispersionError::NoFrequencies);
         }
-        if options.freqs_mhz[..index].contains(&value) {
-            return Err(DispersionError::RepeatedFrequency { value });
+        for (index, &value) in self.freqs_mhz.iter().enumerate() {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(DispersionError::BadFrequency {
+                    index: index + 1,
+                    value,
+                });
+            }
+            if self.freqs_mhz[..index].contains(&value) {
+                return Err(DispersionError::RepeatedFrequency { value });
+            }
         }
+        let bad = |k: &str, v: f64, allowed: &str| {
+            Err(DispersionError::Options(format!("{k} = {v}: {allowed}")))
+        };
+        if !(self.window_periods.is_finite() && self.window_periods > 0.0) {
+            return bad("window_periods", self.window_periods, "must be > 0");
+        }
+        if !(self.taper_periods.is_finite() && self.taper_periods >= 0.0) {
+            return bad("taper_periods", self.taper_periods, "must be ≥ 0");
+        }
+        if !(self.mcst_l_mm.is_finite() && self.mcst_l_mm >= 0.0) {
+            return bad("mcst_l_mm", self.mcst_l_mm, "must be ≥ 0 (mm)");
+        }
+        Ok(())
     }
-    let bad = |k: &str, v: f64, allowed: &str| {
-        Err(DispersionError::Options(format!("{k} = {v}: {allowed}")))
-    };
-    if !(options.window_periods.is_finite() && options.window_periods > 0.0) {
-        return bad("window_periods", options.window_periods, "must be > 0");
-    }
-    if !(options.taper_periods.is_finite() && options.taper_periods >= 0.0) {
-        return bad("taper_periods", options.taper_periods, "must be ≥ 0");
-    }
-    if !(options.mcst_l_mm.is_finite() && options.mcst_l_mm >= 0.0) {
-        return bad("mcst_l_mm", options.mcst_l_mm, "must be ≥ 0 (mm)");
-    }
-    Ok(config::load(text, name, overrides)?)
 }
 
 /// The receivers, branches and long-wave speeds of a validated setup.
-fn plan_for(setup: &Setup) -> Result<Plan<'_>, DispersionError> {
-    let (receivers, angle) = line_receivers(setup)?;
+fn plan_for(setup: AnalysisInput<'_>) -> Result<Plan<'_>, DispersionError> {
+    let (receivers, angle) = line_receivers(&setup)?;
     let branches = Branches::new(setup.params, angle);
     let p = &setup.params;
     let lw = LatticeLongWave::new(p.kn, p.ks, p.mass, p.d, p.inertia).map_err(|e| {
@@ -697,7 +513,7 @@ fn plan_frequencies(
     plan: &Plan,
     options: &DispersionOptions,
 ) -> Result<Vec<FreqPlan>, DispersionError> {
-    let sample_us = plan.setup.dt * plan.setup.sample_every as f64;
+    let sample_us = plan.setup.sample_interval;
     let r_max = plan.receivers.iter().map(|r| r.2).fold(0.0, f64::max);
     let mut out = Vec::with_capacity(options.freqs_mhz.len());
     for &f in &options.freqs_mhz {
@@ -708,14 +524,6 @@ fn plan_frequencies(
         let vg_floor = fp.vg_s.max(0.1 * plan.c_s_relaxed);
         let needed = tc + r_max / vg_floor + fp.l_s + fp.tau_s + 2.0 * sample_us;
         fp.duration = plan.setup.duration.max(needed);
-        fp.overrides = vec![
-            "source.enabled=true".to_string(),
-            "source.wavelet=\"ricker\"".to_string(),
-            format!("source.frequency={f:?}"),
-            format!("source.period={:?}", 1.0 / f),
-            format!("source.delay={:?}", 1.0 / f),
-            format!("time.duration={:?}", fp.duration),
-        ];
         out.push(fp);
     }
     Ok(out)
@@ -733,7 +541,7 @@ fn freq_plan(
     let (top_p, top_s) = (b.cutoff(Wave::P), b.cutoff(Wave::S));
     let (fc_p, fc_s) = (top_p / TWO_PI, top_s / TWO_PI);
     let direction_deg = b.angle.to_degrees();
-    let sample_us = plan.setup.dt * plan.setup.sample_every as f64;
+    let sample_us = plan.setup.sample_interval;
     let omega = TWO_PI * f;
     let above = |wave: &'static str, cutoff: f64, other: &'static str, other_f: f64| {
         DispersionError::AboveCutoff {
@@ -773,7 +581,6 @@ fn freq_plan(
         vg_p: b.group_velocity(Wave::P, k_p),
         vg_s: b.group_velocity(Wave::S, k_s),
         duration: plan.setup.duration,
-        overrides: Vec::new(),
     })
 }
 
@@ -807,17 +614,18 @@ enum Separation {
 /// half-width and taper, in periods 1/f) are given per wave: P is hardly dispersive at f, so
 /// a narrow window keeps the S near field out of it; the S packet near the resonance is
 /// spread over several periods and needs a wide one.
-pub fn phase_at_source_frequency(
-    setup: &Setup,
+pub fn phase_at_source_frequency<'a>(
+    input: impl Into<AnalysisInput<'a>>,
     traces: &Traces,
     windows: &PhaseWindows,
 ) -> Result<FrequencyResult, DispersionError> {
+    let setup = &input.into();
     let src = setup.source.ok_or(DispersionError::NoSource)?;
     let f = match src.wavelet {
         crate::sim::source::Wavelet::Ricker { frequency, .. } => frequency,
         crate::sim::source::Wavelet::Cosine { .. } => return Err(DispersionError::NotRicker),
     };
-    let plan = plan_for(setup)?;
+    let plan = plan_for(*setup)?;
     let mut fp = freq_plan(&plan, f, windows.p_window_periods, windows.p_taper_periods)?;
     fp.l_s = windows.s_window_periods / f;
     fp.tau_s = windows.s_taper_periods / f;
@@ -840,7 +648,7 @@ pub fn phase_at_source_frequency(
 fn measure(
     plan: &Plan,
     fp: &FreqPlan,
-    setup: &Setup,
+    setup: &AnalysisInput,
     traces: &Traces,
     options: &DispersionOptions,
     separation: Separation,

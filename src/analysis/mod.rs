@@ -73,16 +73,35 @@ pub mod spectra;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{Receiver, Setup};
+use crate::bloch::LatticeParams;
+use crate::lattice::Lattice;
 use crate::signal::{
     fit_velocity, pick_first_break, pick_rayleigh_peak, pick_s_onset, poisson_from_velocities,
     rotate_to_ray, travel_time_ratios, FirstBreakMethod, Pick, PickStatus, Polarity,
     RayleighPeakParams, SOnsetParams, SignalError, TimeWindow, Trace, VelocityFit,
     VelocityFitOptions,
 };
-use crate::sim::run::Traces;
-use crate::sim::Wavelet;
+use crate::sim::run::{Receiver, Traces};
+use crate::sim::{Source, Wavelet};
 use crate::theory::{LatticeLongWave, RotationLimit};
+
+/// What the analysis knows of a run: its lattice and parameters, the source, the receivers
+/// and the time axis. The configuration layer builds it (`From<&config::Setup>`), so every
+/// function here that takes `impl Into<AnalysisInput>` also takes a validated setup.
+#[derive(Debug, Clone, Copy)]
+pub struct AnalysisInput<'a> {
+    pub params: LatticeParams,
+    pub lattice: &'a Lattice,
+    pub source: Option<Source>,
+    /// The receivers as configured (traces carry their own copy).
+    pub receivers: &'a [Receiver],
+    /// Time step Δt (µs).
+    pub dt: f64,
+    /// Trace sampling interval (µs), a whole number of steps.
+    pub sample_interval: f64,
+    /// Simulated duration (µs) as configured.
+    pub duration: f64,
+}
 
 /// Where a receiver sits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -330,8 +349,10 @@ pub struct WindowSpeeds {
 
 /// The lattice's long-wave speeds (closed forms of [`crate::theory::longwave`], which equal
 /// the Bloch limits and stay finite for Ks = 0) and the continuum Rayleigh speed.
-pub fn window_speeds(setup: &Setup) -> Result<WindowSpeeds, AnalysisError> {
-    let p = &setup.params;
+pub fn window_speeds<'a>(
+    input: impl Into<AnalysisInput<'a>>,
+) -> Result<WindowSpeeds, AnalysisError> {
+    let p = &input.into().params;
     let lw = LatticeLongWave::new(p.kn, p.ks, p.mass, p.d, p.inertia).map_err(SignalError::from)?;
     let (c_p, c_s) = (lw.cp(), lw.cs(RotationLimit::Relaxed));
     Ok(WindowSpeeds {
@@ -462,7 +483,7 @@ pub(crate) struct Planned {
 
 /// Which receivers are analysed, their kinds and the resolved P/S group.
 pub(crate) fn plan(
-    setup: &Setup,
+    setup: &AnalysisInput,
     receivers: &[Receiver],
     settings: &AnalysisSettings,
 ) -> Option<(Vec<Planned>, ReceiverGroup)> {
@@ -520,11 +541,12 @@ fn status_pick(status: PickStatus) -> Pick {
 }
 
 /// Pick and fit (module docs).
-pub fn analyze(
-    setup: &Setup,
+pub fn analyze<'a>(
+    input: impl Into<AnalysisInput<'a>>,
     traces: &Traces,
     settings: &AnalysisSettings,
 ) -> Result<Analysis, AnalysisError> {
+    let setup = &input.into();
     settings.validate()?;
     let src = setup.source.ok_or(AnalysisError::NoSource)?;
     let (planned, group) =
@@ -533,7 +555,7 @@ pub fn analyze(
         return Err(AnalysisError::TooFewSamples(traces.times.len()));
     }
     let (sx, sy) = setup.lattice.position(src.node);
-    let speeds = window_speeds(setup)?;
+    let speeds = window_speeds(*setup)?;
     let tc = wavelet_centre(&src.wavelet);
     let f = src.wavelet.frequency();
     let w = settings.lead_periods / f;
@@ -720,6 +742,3 @@ fn pick_s(
         }
     }
 }
-
-#[cfg(test)]
-mod tests;

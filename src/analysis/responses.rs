@@ -30,8 +30,7 @@
 use serde::{Deserialize, Serialize};
 
 use super::dispersion::{FrequencyResult, Wave};
-use super::{Analysis, AnalysisSettings};
-use crate::config::Setup;
+use super::{Analysis, AnalysisInput, AnalysisSettings};
 
 /// The response vocabulary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -126,8 +125,12 @@ impl Default for Targets {
 
 /// How many receivers the P/S group and the surface line have (known before the run):
 /// the number of values of the `ps_*` and `pr_*` per-receiver responses.
-pub fn receiver_counts(setup: &Setup, settings: &AnalysisSettings) -> (usize, usize) {
-    match super::plan(setup, &setup.receivers, settings) {
+pub fn receiver_counts<'a>(
+    input: impl Into<AnalysisInput<'a>>,
+    settings: &AnalysisSettings,
+) -> (usize, usize) {
+    let setup = input.into();
+    match super::plan(&setup, setup.receivers, settings) {
         None => (0, 0),
         Some((planned, _)) => (
             planned.iter().filter(|p| p.in_ps).count(),

@@ -13,6 +13,10 @@
 //!
 //! Units: k in 1/mm, Ω in rad/µs, speeds in km/s.
 
+mod branches;
+
+pub use branches::{Branches, Wave};
+
 use nalgebra::{Complex, Matrix2, Matrix3, SymmetricEigen, Vector3};
 use rayon::prelude::*;
 

@@ -134,7 +134,7 @@ fn driver_overhead(a: &BenchArgs) -> Result<()> {
         ("lattice.inertia".to_string(), 0.04),
     ];
     let setup = driver.setup_at(&vals)?.map_err(anyhow::Error::msg)?;
-    let out = crate::sim::run::execute(&setup, |_, _| {})?;
+    let out = setup.run(|_, _| {})?;
     let mut best = [f64::INFINITY; 6];
     for _ in 0..reps {
         let t = Instant::now();

@@ -12,10 +12,11 @@ use clap::Args;
 use serde_json::json;
 
 use super::{ConfigSource, InputError, ThreadArgs};
-use crate::analysis::dispersion::{run_study, DispersionError, DispersionOptions, Eq32Outcome};
+use crate::analysis::dispersion::{DispersionError, DispersionOptions, Eq32Outcome};
 use crate::config;
 use crate::error::PhysicalFailure;
 use crate::io::{tables, write_atomic};
+use crate::study::run_study;
 
 #[derive(Args, Debug)]
 pub struct DispersionArgs {

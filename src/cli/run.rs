@@ -12,7 +12,7 @@ use crate::analysis::analyze;
 use crate::analysis::dispersion::phase_at_source_frequency;
 use crate::config::Setup;
 use crate::io::{self, write_atomic};
-use crate::sim::run::{execute, RunOutput};
+use crate::sim::run::RunOutput;
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -104,7 +104,7 @@ pub fn simulate(setup: &Setup, quiet: bool) -> Result<RunOutput> {
     } else {
         None
     };
-    let result = execute(setup, |done, _| {
+    let result = setup.run(|done, _| {
         if let Some(b) = &bar {
             b.set_position(done);
         }

@@ -13,10 +13,13 @@ pub use dakota::{DriverSettings, ResultsFormatKind};
 pub use overrides::{Key, Override, Value, ALTERNATIVE_KEYS, SECTIONS};
 pub use raw::*;
 
-use crate::analysis::AnalysisSettings;
+use crate::analysis::{AnalysisInput, AnalysisSettings};
 use crate::bloch::LatticeParams;
-use crate::error::ConfigError;
+use crate::error::{ConfigError, PhysicalFailure};
+use crate::fem::{execute_fem, Continuum, FemError};
 use crate::lattice::{Domain, EdgeCondition, Lattice, SQRT3_2};
+use crate::sim::record::RecordPlan;
+use crate::sim::run::{execute, RunOutput};
 use crate::sim::{ModelSpec, Source, SourceMode, Wavelet};
 
 /// Embedded presets: (name, commented TOML).
@@ -86,20 +89,7 @@ fn clean(e: &toml::de::Error) -> String {
     e.to_string().trim_end().to_string()
 }
 
-/// A receiver after snapping to a node.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Receiver {
-    /// Identifier used in outputs (`s00`, `s01`, … for the surface line, `p00`, … for points).
-    pub id: String,
-    /// Requested position (mm).
-    pub requested: (f64, f64),
-    /// Padded lattice index of the node.
-    pub node: usize,
-    /// Snapped position (mm).
-    pub position: (f64, f64),
-    /// Offset from the source along the surface (mm), for surface receivers.
-    pub offset: Option<f64>,
-}
+pub use crate::sim::run::Receiver;
 
 /// A validated run.
 #[derive(Debug, Clone)]
@@ -575,12 +565,63 @@ impl Setup {
             zeta: self.zeta,
             dt: self.dt,
             source: self.source,
+            omega_max: self.omega_max,
+        }
+    }
+
+    /// What the run records.
+    pub fn record_plan(&self) -> RecordPlan {
+        RecordPlan {
+            steps: self.steps,
+            sample_every: self.sample_every,
+            receivers: self.receivers.clone(),
+            snapshots: self.snapshots.clone(),
+            energy_samples: self.energy_samples,
+        }
+    }
+
+    /// Run the lattice model ([`crate::sim::run::execute`]).
+    pub fn run(&self, progress: impl FnMut(u64, u64)) -> Result<RunOutput, PhysicalFailure> {
+        execute(self.model(), &self.record_plan(), progress)
+    }
+
+    /// Run the FEM cross-check on the same nodes and plan ([`crate::fem::execute_fem`]).
+    pub fn run_fem(
+        &self,
+        continuum: Continuum,
+        progress: impl FnMut(u64, u64),
+    ) -> Result<RunOutput, FemError> {
+        execute_fem(
+            self.model(),
+            &self.params,
+            continuum,
+            &self.record_plan(),
+            progress,
+        )
+    }
+
+    /// What the analysis needs to know of this run.
+    pub fn analysis_input(&self) -> AnalysisInput<'_> {
+        AnalysisInput {
+            params: self.params,
+            lattice: &self.lattice,
+            source: self.source,
+            receivers: &self.receivers,
+            dt: self.dt,
+            sample_interval: self.dt * self.sample_every as f64,
+            duration: self.duration,
         }
     }
 
     /// The analysis settings: the `[analysis]` table, or the defaults when there is none.
     pub fn analysis_settings(&self) -> AnalysisSettings {
         self.analysis.clone().unwrap_or_default()
+    }
+}
+
+impl<'a> From<&'a Setup> for AnalysisInput<'a> {
+    fn from(s: &'a Setup) -> Self {
+        s.analysis_input()
     }
 }
 

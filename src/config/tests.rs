@@ -224,3 +224,170 @@ fn dakota_table_is_typed_and_checked() {
         );
     }
 }
+
+// One record plan, two steppers: the FEM cross-check and the lattice record alike.
+use crate::fem::Continuum;
+
+#[test]
+fn with_ks_zero_fem_and_lsm_runs_agree_in_a_periodic_box() {
+    // Same stiffness (to rounding) and same leapfrog, and with Ks = 0 the LSM's rotation
+    // decouples: the two codes must give the same displacements.
+    let text = r#"
+        version = 1
+        [lattice]
+        domain = "periodic"
+        spacing = 0.08
+        nx = 24
+        ny = 24
+        mass = 49.72
+        inertia = 0.04
+        normal_stiffness = 77890.0
+        shear_stiffness = 0.0
+        [boundary]
+        edge = "free"
+        [time]
+        duration = 2.0
+        dt = 0.01
+        sample_interval = 0.05
+        [source]
+        mode = "force"
+        amplitude = 1.0
+        frequency = 2.0
+        period = 0.5
+        delay = 0.2
+        x = 0.9
+        y = 0.8
+        [receivers]
+        points = [[0.5, 0.5], [1.3, 1.1]]
+        [output]
+        snapshots = [1.0]
+        energy_samples = 0
+    "#;
+    let setup = load(text, "test", &[]).unwrap();
+    let fem = setup.run_fem(Continuum::Relaxed, |_, _| {}).unwrap();
+    let lsm = setup.run(|_, _| {}).unwrap();
+    assert_eq!(fem.traces.times, lsm.traces.times);
+    assert_eq!(fem.traces.data.len(), lsm.traces.data.len());
+    let umax = lsm
+        .traces
+        .data
+        .iter()
+        .fold(0.0f64, |a, d| a.max(d[0].abs()).max(d[1].abs()));
+    assert!(umax > 0.0);
+    for (f, l) in fem.traces.data.iter().zip(&lsm.traces.data) {
+        for c in 0..2 {
+            // Stencils agree to ~1e-16 Kn; 200 stable steps keep the difference at rounding.
+            assert!((f[c] - l[c]).abs() <= 1e-10 * umax, "{f:?} vs {l:?}");
+        }
+    }
+    assert_eq!(fem.snapshots.len(), 1);
+    let (fs, ls) = (&fem.snapshots[0], &lsm.snapshots[0]);
+    assert_eq!(fs.t, ls.t);
+    for k in 0..fs.uy.len() {
+        assert!((fs.uy[k] - ls.uy[k]).abs() <= 1e-10 * umax);
+    }
+}
+
+#[test]
+fn half_disc_run_records_like_the_lsm_and_holds_fixed_edges() {
+    let text = preset_text("quick").unwrap();
+    let setup = load(
+        text,
+        "quick",
+        &[
+            "lattice.radius=3.0".into(),
+            "time.duration=1.5".into(),
+            "time.dt=0.01".into(),
+            "receivers.surface={ start = 0.0, stop = 2.0, step = 1.0 }".into(),
+            "output.snapshots=[0.5, 1.5]".into(),
+            "boundary.edge=\"fixed\"".into(),
+        ],
+    )
+    .unwrap();
+    let fem = setup.run_fem(Continuum::Relaxed, |_, _| {}).unwrap();
+    let lsm = setup.run(|_, _| {}).unwrap();
+    assert_eq!(fem.traces.times, lsm.traces.times);
+    assert_eq!(fem.traces.receivers, lsm.traces.receivers);
+    assert_eq!(fem.snapshots.len(), 2);
+    assert_eq!(fem.snapshots[1].t, lsm.snapshots[1].t);
+    assert_eq!(fem.stats.energy.len(), lsm.stats.energy.len());
+    // The source node follows the prescribed wavelet exactly, in both codes.
+    let src = setup.source.unwrap();
+    let last = fem.traces.times.len() - 1;
+    let t = fem.traces.times[last];
+    assert_eq!(fem.traces.data[last * 3][1], src.wavelet.value(t).unwrap());
+    // Fixed outer nodes never move.
+    let lat = &setup.lattice;
+    let held = lat.outer_boundary();
+    let snap = &fem.snapshots[1];
+    for (k, &p) in lat.nodes.iter().enumerate() {
+        if held.contains(&p) {
+            assert_eq!((snap.ux[k], snap.uy[k]), (0.0, 0.0));
+        }
+    }
+    assert!(snap.uy.iter().any(|&v| v != 0.0));
+    assert_eq!(
+        fem.stats.dt_crit,
+        2.0 / crate::fem::fem_omega_max_bound(&setup.params, Continuum::Relaxed)
+    );
+}
+
+/// The analysis's receiver groups on configured layouts (known before the run).
+mod analysis_layout {
+    use super::*;
+    use crate::analysis::{plan, responses, AnalysisSettings, ReceiverGroup, ReceiverKind};
+
+    const BASE: &str = r#"
+    version = 1
+    [lattice]
+    domain = "half-disc"
+    spacing = 0.2
+    radius = 6.0
+    density = 8970.0
+    inertia_ratio = 1.0
+    normal_stiffness = 77890.0
+    stiffness_ratio = 0.2
+    [time]
+    duration = 1.0
+    [source]
+    frequency = 1.0
+    period = 1.0
+    delay = 1.0
+    [receivers]
+    surface = { start = 0.0, stop = 4.0, step = 1.0 }
+    "#;
+
+    fn setup(extra: &str) -> Setup {
+        load(&format!("{BASE}{extra}"), "test", &[]).unwrap()
+    }
+
+    #[test]
+    fn auto_group_prefers_buried_receivers_and_counts_are_known_before_the_run() {
+        // Surface line 0..4 mm (s00 at the source is below min_distance = 1 mm): 4 analysed.
+        let s = setup("points = [[1.0, -2.0]]\n");
+        let st = AnalysisSettings::default();
+        let (planned, group) = plan(&s.analysis_input(), &s.receivers, &st).unwrap();
+        assert_eq!(
+            group,
+            ReceiverGroup::Surface,
+            "one buried receiver is not enough"
+        );
+        assert_eq!(planned.len(), 5);
+        assert_eq!(responses::receiver_counts(&s, &st), (4, 4));
+        let s = setup("points = [[1.0, -2.0], [1.5, -3.0], [1.5, 0.0]]\n");
+        let (planned, group) = plan(&s.analysis_input(), &s.receivers, &st).unwrap();
+        assert_eq!(group, ReceiverGroup::Buried);
+        // A point placed on the surface row is a surface receiver, whatever list it came from.
+        let on_surface = planned
+            .iter()
+            .find(|p| s.receivers[p.index].id == "p02")
+            .unwrap();
+        assert_eq!(on_surface.kind, ReceiverKind::Surface);
+        assert_eq!(responses::receiver_counts(&s, &st), (2, 5));
+        let all = AnalysisSettings {
+            ps_receivers: ReceiverGroup::All,
+            ..AnalysisSettings::default()
+        };
+        assert_eq!(responses::receiver_counts(&s, &all), (7, 5));
+    }
+}

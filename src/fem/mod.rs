@@ -57,8 +57,10 @@ pub use model::FemModel;
 pub use stepper::FemSimulation;
 
 use crate::bloch::LatticeParams;
-use crate::config::Setup;
-use crate::sim::run::{RunOutput, RunStats, Snapshot, Traces};
+use crate::lattice::Lattice;
+use crate::sim::record::{record, RecordPlan, Stepper};
+use crate::sim::run::{RunOutput, RunStats};
+use crate::sim::{EnergySample, ModelSpec};
 
 /// Why an FEM model or run could not be built or finished.
 #[derive(Debug, Error, Clone, PartialEq)]
@@ -93,26 +95,25 @@ pub enum FemError {
     InvalidStudy { message: String },
 }
 
-/// How often (steps) the whole state is checked for non-finite values.
-const FINITE_CHECK_EVERY: u64 = 256;
-
-/// Run the FEM counterpart of [`crate::sim::run::execute`] for `setup`, discretising
-/// `continuum` (the LSM's relaxed or frozen-rotation limit): the same lattice
-/// nodes, Kn, Ks, m, edge condition, ζ, Δt, steps, source, receivers (same sample times) and
-/// snapshot times, so its [`RunOutput`] compares directly with the LSM's. Trace and snapshot
-/// θ hold the FEM's nodal rotation (see the module docs). `progress(done, total)` is called
-/// now and then.
+/// Run the FEM counterpart of [`crate::sim::run::execute`], discretising `continuum` (the
+/// LSM's relaxed or frozen-rotation limit) of the lattice with `params` on the nodes of
+/// `spec.lattice`: the same edge condition, ζ, Δt, source and [`RecordPlan`] (`spec`'s masses
+/// and Ω_max are the lattice's and not used), so its [`RunOutput`] compares directly with the
+/// LSM's. Trace and snapshot θ hold the FEM's nodal rotation (see the module docs).
+/// `progress(done, total)` is called now and then.
 ///
 /// `stats.dt_crit` and `stats.omega_max` are the FEM's (element bound), `stats.bonds` the
 /// number of mesh edges, `stats.simd` is `"fem-scalar"`.
 pub fn execute_fem(
-    setup: &Setup,
+    spec: ModelSpec,
+    params: &LatticeParams,
     continuum: Continuum,
-    mut progress: impl FnMut(u64, u64),
+    plan: &RecordPlan,
+    progress: impl FnMut(u64, u64),
 ) -> Result<RunOutput, FemError> {
     let t_start = Instant::now();
-    let model = FemModel::new(setup.lattice.clone(), &setup.params, continuum)?;
-    for r in &setup.receivers {
+    let model = FemModel::new(spec.lattice, params, continuum)?;
+    for r in &plan.receivers {
         if model.nodal_mass(r.node) <= 0.0 {
             return Err(FemError::DetachedNode {
                 role: format!("receiver {}", r.id),
@@ -123,93 +124,55 @@ pub fn execute_fem(
     }
     let (omega_max, dt_crit) = (model.omega_max_bound(), model.dt_critical());
     let edges = model.edge_count();
-    let mut sim = FemSimulation::new(model, setup.edge, setup.zeta, setup.dt, setup.source)?;
-    let nrec = setup.receivers.len();
-    let sample_every = setup.sample_every.max(1);
-    let n_samples = (setup.steps / sample_every + 1) as usize;
-    let mut times = Vec::with_capacity(n_samples);
-    let mut data = Vec::with_capacity(n_samples * nrec);
-    let record = |sim: &FemSimulation, times: &mut Vec<f64>, data: &mut Vec<[f64; 3]>| {
-        times.push(sim.time());
-        for r in &setup.receivers {
-            data.push([sim.ux[r.node], sim.uy[r.node], sim.rotation_at(r.node)]);
-        }
-    };
-    let mut snapshots = Vec::new();
-    let mut pending: Vec<(u64, f64)> = setup.snapshots.clone();
-    pending.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let mut next_snap = 0;
-    let mut take_snapshots = |sim: &FemSimulation, out: &mut Vec<Snapshot>| {
-        while let Some(&(step, requested)) = pending.get(next_snap) {
-            if step != sim.steps() {
-                break;
-            }
-            let nodes = &sim.lattice().nodes;
-            out.push(Snapshot {
-                requested,
-                t: sim.time(),
-                ux: nodes.iter().map(|&p| sim.ux[p]).collect(),
-                uy: nodes.iter().map(|&p| sim.uy[p]).collect(),
-                th: nodes.iter().map(|&p| sim.rotation_at(p)).collect(),
-            });
-            next_snap += 1;
-        }
-    };
-    let energy_every = if setup.energy_samples == 0 {
-        u64::MAX
-    } else {
-        (setup.steps / setup.energy_samples as u64).max(1)
-    };
-    let mut energy = Vec::new();
-    record(&sim, &mut times, &mut data);
-    take_snapshots(&sim, &mut snapshots);
-    let t_loop = Instant::now();
-    let report_every = (setup.steps / 200).max(1);
-    for n in 0..setup.steps {
-        if n % energy_every == 0 {
-            energy.push(sim.step_with_energy());
-        } else {
-            sim.step();
-        }
-        let done = n + 1;
-        if done % sample_every == 0 {
-            record(&sim, &mut times, &mut data);
-        }
-        take_snapshots(&sim, &mut snapshots);
-        if (done % FINITE_CHECK_EVERY == 0 || done == setup.steps) && !sim.is_finite() {
-            return Err(FemError::NonFinite {
-                t_us: sim.time(),
-                step: done,
-            });
-        }
-        if done % report_every == 0 {
-            progress(done, setup.steps);
-        }
-    }
-    let stepping_s = t_loop.elapsed().as_secs_f64();
+    let mut sim = FemSimulation::new(model, spec.edge, spec.zeta, spec.dt, spec.source)?;
+    let rec = record(&mut sim, plan, progress).map_err(|e| FemError::NonFinite {
+        t_us: e.t_us,
+        step: e.step,
+    })?;
     let nodes = sim.lattice().node_count();
     let stats = RunStats {
-        steps: setup.steps,
+        steps: plan.steps,
         nodes,
         bonds: edges,
-        dt: setup.dt,
+        dt: spec.dt,
         dt_crit,
         omega_max,
         wall_s: t_start.elapsed().as_secs_f64(),
-        stepping_s,
-        node_steps_per_s: nodes as f64 * setup.steps as f64 / stepping_s.max(1e-12),
-        energy,
+        stepping_s: rec.stepping_s,
+        node_steps_per_s: nodes as f64 * plan.steps as f64 / rec.stepping_s.max(1e-12),
+        energy: rec.energy,
         simd: "fem-scalar",
     };
     Ok(RunOutput {
-        traces: Traces {
-            times,
-            receivers: setup.receivers.clone(),
-            data,
-        },
-        snapshots,
+        traces: rec.traces,
+        snapshots: rec.snapshots,
         stats,
     })
+}
+
+impl Stepper for FemSimulation {
+    fn lattice(&self) -> &Lattice {
+        FemSimulation::lattice(self)
+    }
+    fn steps(&self) -> u64 {
+        FemSimulation::steps(self)
+    }
+    fn time(&self) -> f64 {
+        FemSimulation::time(self)
+    }
+    fn step(&mut self) {
+        FemSimulation::step(self)
+    }
+    fn step_with_energy(&mut self) -> EnergySample {
+        FemSimulation::step_with_energy(self)
+    }
+    fn is_finite(&self) -> bool {
+        FemSimulation::is_finite(self)
+    }
+    #[inline]
+    fn sample(&self, p: usize) -> [f64; 3] {
+        [self.ux[p], self.uy[p], self.rotation_at(p)]
+    }
 }
 
 /// The FEM's bound Ω_bound (rad/µs) on the largest eigenfrequency of any mesh of lattice

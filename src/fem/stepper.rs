@@ -18,6 +18,7 @@ use rayon::prelude::*;
 
 use super::{FemError, FemModel};
 use crate::lattice::{EdgeCondition, Lattice};
+use crate::sim::record::{initial_displacement, EdgeFactors};
 use crate::sim::{EnergySample, Source, SourceMode};
 
 /// Rows handled by one parallel task. Results do not depend on it.
@@ -97,46 +98,21 @@ impl FemSimulation {
                 });
             }
         }
+        if let EdgeCondition::Absorbing { width, strength } = edge {
+            for (name, v) in [("sponge_width", width), ("sponge_strength", strength)] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(FemError::InvalidParameter {
+                        name,
+                        value: v,
+                        allowed: "a finite number > 0 (mm, 1/µs)",
+                    });
+                }
+            }
+        }
         let total = lat.exists.len();
-        let mut dtm = vec![0.0; total];
-        let mut decay = vec![1.0; total];
-        for &p in &lat.nodes {
-            if model.mass[p] > 0.0 {
-                dtm[p] = dt / model.mass[p];
-            }
-        }
-        match edge {
-            EdgeCondition::Free => {}
-            EdgeCondition::Fixed => {
-                for p in lat.outer_boundary() {
-                    dtm[p] = 0.0;
-                }
-            }
-            EdgeCondition::Absorbing { width, strength } => {
-                for (name, v) in [("sponge width", width), ("sponge strength", strength)] {
-                    if !(v.is_finite() && v > 0.0) {
-                        return Err(FemError::InvalidParameter {
-                            name: if name == "sponge width" {
-                                "sponge_width"
-                            } else {
-                                "sponge_strength"
-                            },
-                            value: v,
-                            allowed: "a finite number > 0 (mm, 1/µs)",
-                        });
-                    }
-                }
-                for &p in &lat.nodes {
-                    let (x, y) = lat.position(p);
-                    if let Some(delta) = lat.distance_to_outer_edge(x, y) {
-                        if delta < width {
-                            let r = 1.0 - delta.max(0.0) / width;
-                            decay[p] = (-strength * r * r * dt).exp();
-                        }
-                    }
-                }
-            }
-        }
+        let edges = EdgeFactors::new(lat, edge, dt);
+        let dtm = edges.dt_over(lat, dt, &model.mass);
+        let decay = edges.decay;
         let mut row_nodes = Vec::with_capacity(lat.ny);
         let mut k = 0;
         for j in 0..lat.ny {
@@ -164,12 +140,8 @@ impl FemSimulation {
             step: 0,
             model,
         };
-        if let Some(src) = sim.source {
-            if src.mode == SourceMode::Displacement {
-                if let Some(u) = src.wavelet.value(0.0) {
-                    sim.uy[src.node] = u;
-                }
-            }
+        if let Some((node, u)) = initial_displacement(sim.source) {
+            sim.uy[node] = u;
         }
         Ok(sim)
     }

@@ -19,12 +19,13 @@ use std::fmt::Write as _;
 use super::fem_check::TABLE2_INERTIA_RATIO;
 use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
 use crate::analysis::dispersion::{
-    run_study, Branches, DispersionOptions, DispersionStudy, Eq32Outcome, Wave,
+    Branches, DispersionOptions, DispersionStudy, Eq32Outcome, Wave,
 };
 use crate::bloch::LatticeParams;
 use crate::config;
 use crate::plot::{Axis, Figure, LegendPosition, LinePlot, LineStyle, Marker, Series, PALETTE};
 use crate::signal::Eq32Fit;
+use crate::study::run_study;
 use crate::theory::CoupleStress;
 
 const STUDY: &str = "Fig. 15 dispersion";

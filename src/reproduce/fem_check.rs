@@ -44,13 +44,13 @@ use crate::analysis::dispersion::{Branches, Wave};
 use crate::bloch::LatticeParams;
 use crate::config::{self, Setup};
 use crate::fem::{
-    execute_fem, standing_wave_convergence, Continuum, ConvergenceRow, FemModel, Material, WaveMode,
+    standing_wave_convergence, Continuum, ConvergenceRow, FemModel, Material, WaveMode,
 };
 use crate::plot::{
     robust_colour_limit, Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker,
     RefLine, Series,
 };
-use crate::sim::run::{execute, RunOutput};
+use crate::sim::run::RunOutput;
 use crate::theory::{
     rayleigh_speed, rayleigh_speed_frozen_rotation, LatticeLongWave, RotationLimit,
 };
@@ -143,11 +143,13 @@ fn err(study: &str, e: impl std::fmt::Display) -> ReproduceError {
 }
 
 fn run_lsm(setup: &Setup, study: &str) -> Result<RunOutput, ReproduceError> {
-    execute(setup, |_, _| {}).map_err(|e| err(study, e))
+    setup.run(|_, _| {}).map_err(|e| err(study, e))
 }
 
 fn run_fem(setup: &Setup, continuum: Continuum, study: &str) -> Result<RunOutput, ReproduceError> {
-    execute_fem(setup, continuum, |_, _| {}).map_err(|e| err(study, e))
+    setup
+        .run_fem(continuum, |_, _| {})
+        .map_err(|e| err(study, e))
 }
 
 /// Long-wave speeds (c_P, c_S relaxed, c_S frozen) in km/s.

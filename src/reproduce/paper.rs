@@ -37,7 +37,7 @@ use crate::config::{self, Setup};
 use crate::plot::{
     Axis, Figure, LegendPosition, LinePlot, LineStyle, Marker, RefLine, Series, PALETTE,
 };
-use crate::sim::run::{execute, RunOutput};
+use crate::sim::run::RunOutput;
 use crate::theory::{self, RotationLimit};
 
 /// Copper, Table 1: c_P/c_S = 4965/2572.
@@ -275,7 +275,7 @@ fn run_all(study: &str, models: &[Model]) -> Result<Vec<Run>, ReproduceError> {
         .map(|(i, m)| {
             let name = format!("{study} run {i}");
             let setup = config::load(&m.toml(), &name, &[]).map_err(|e| fail(study, e))?;
-            let out = execute(&setup, |_, _| {}).map_err(|e| fail(study, e))?;
+            let out = setup.run(|_, _| {}).map_err(|e| fail(study, e))?;
             Ok(Run { setup, out })
         })
         .collect()

@@ -13,6 +13,7 @@
 
 pub mod field;
 pub mod kernel;
+pub mod record;
 pub mod run;
 pub mod source;
 
@@ -21,6 +22,7 @@ use rayon::prelude::*;
 use crate::lattice::{EdgeCondition, Lattice, DIRECTIONS, FULL_MASK};
 use field::Field;
 use kernel::{boundary_node, interior_run, Inputs, KernelConsts, RowOut, Stencil};
+use record::EdgeFactors;
 pub use source::{Source, SourceMode, Wavelet};
 
 /// Everything that defines a run, in model units. Built by the config layer after validation.
@@ -41,6 +43,9 @@ pub struct ModelSpec {
     /// Time step Δt (µs).
     pub dt: f64,
     pub source: Option<Source>,
+    /// Ω_max (rad/µs) the run reports, with Δt_cr = 2/Ω_max: for uniform parameters the
+    /// infinite lattice's ([`crate::bloch::LatticeParams::omega_max`]).
+    pub omega_max: f64,
 }
 
 /// Which damping kernel a run uses.
@@ -164,31 +169,10 @@ impl Simulation {
         let lat = spec.lattice;
         let total = lat.exists.len();
         let dt = spec.dt;
-        let mut dtm = Field::filled(total, 0.0, 9);
-        let mut dti = Field::filled(total, 0.0, 10);
-        let mut decay = Field::filled(total, 1.0, 11);
-        let fixed: Vec<usize> = if spec.edge == EdgeCondition::Fixed {
-            lat.outer_boundary()
-        } else {
-            Vec::new()
-        };
-        for &p in &lat.nodes {
-            dtm[p] = dt / spec.mass[p];
-            dti[p] = dt / spec.inertia[p];
-            if let EdgeCondition::Absorbing { width, strength } = spec.edge {
-                let (x, y) = lat.position(p);
-                if let Some(delta) = lat.distance_to_outer_edge(x, y) {
-                    if delta < width {
-                        let r = 1.0 - delta.max(0.0) / width;
-                        decay[p] = (-strength * r * r * dt).exp();
-                    }
-                }
-            }
-        }
-        for &p in &fixed {
-            dtm[p] = 0.0;
-            dti[p] = 0.0;
-        }
+        let edges = EdgeFactors::new(&lat, spec.edge, dt);
+        let dtm = Field::from_slice(&edges.dt_over(&lat, dt, &spec.mass), 9);
+        let dti = Field::from_slice(&edges.dt_over(&lat, dt, &spec.inertia), 10);
+        let decay = Field::from_slice(&edges.decay, 11);
         let force_node = spec
             .source
             .filter(|s| s.mode == SourceMode::Force)
@@ -267,12 +251,8 @@ impl Simulation {
     }
 
     fn apply_source_at_start(&mut self) {
-        if let Some(src) = self.source {
-            if src.mode == SourceMode::Displacement {
-                if let Some(u) = src.wavelet.value(0.0) {
-                    self.uy[src.node] = u;
-                }
-            }
+        if let Some((node, u)) = record::initial_displacement(self.source) {
+            self.uy[node] = u;
         }
     }
 

@@ -1,11 +1,28 @@
-//! A whole run from a validated [`Setup`]: time stepping, receiver recording, energy
-//! sampling and snapshots. No I/O; progress goes through an observer callback.
+//! A whole run of the lattice from its [`ModelSpec`] and a [`RecordPlan`]: time stepping,
+//! receiver recording, energy sampling and snapshots (the loop is [`super::record::record`],
+//! shared with the FEM). No I/O; progress goes through an observer callback.
 
 use std::time::Instant;
 
-use super::{EnergySample, Simulation};
-use crate::config::{Receiver, Setup};
+use super::record::{record, RecordPlan, Stepper};
+use super::{EnergySample, ModelSpec, Simulation};
 use crate::error::PhysicalFailure;
+use crate::lattice::Lattice;
+
+/// A receiver after snapping to a node.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Receiver {
+    /// Identifier used in outputs (`s00`, `s01`, … for the surface line, `p00`, … for points).
+    pub id: String,
+    /// Requested position (mm).
+    pub requested: (f64, f64),
+    /// Padded lattice index of the node.
+    pub node: usize,
+    /// Snapped position (mm).
+    pub position: (f64, f64),
+    /// Offset from the source along the surface (mm), for surface receivers.
+    pub offset: Option<f64>,
+}
 
 /// Recorded receiver traces: `data[s * n_receivers + r] = [u_x (mm), u_y (mm), θ (rad)]` at
 /// `times[s]` (µs).
@@ -78,99 +95,62 @@ pub struct RunOutput {
     pub stats: RunStats,
 }
 
-/// How often (steps) the whole state is checked for non-finite values.
-const FINITE_CHECK_EVERY: u64 = 256;
-
-/// Run the simulation described by `setup`. `progress(done, total)` is called now and then.
+/// Run the lattice model `spec` through `plan`. `progress(done, total)` is called now and
+/// then.
 pub fn execute(
-    setup: &Setup,
-    mut progress: impl FnMut(u64, u64),
+    spec: ModelSpec,
+    plan: &RecordPlan,
+    progress: impl FnMut(u64, u64),
 ) -> Result<RunOutput, PhysicalFailure> {
     let t_start = Instant::now();
-    let mut sim = Simulation::new(setup.model());
-    let nrec = setup.receivers.len();
-    let n_samples = (setup.steps / setup.sample_every + 1) as usize;
-    let mut times = Vec::with_capacity(n_samples);
-    let mut data = Vec::with_capacity(n_samples * nrec);
-    let record = |sim: &Simulation, times: &mut Vec<f64>, data: &mut Vec<[f64; 3]>| {
-        times.push(sim.time());
-        for r in &setup.receivers {
-            data.push([sim.ux[r.node], sim.uy[r.node], sim.th[r.node]]);
-        }
-    };
-    let mut snapshots = Vec::new();
-    let mut pending: Vec<(u64, f64)> = setup.snapshots.clone();
-    pending.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)));
-    let take_snapshots =
-        |sim: &Simulation, pending: &mut Vec<(u64, f64)>, out: &mut Vec<Snapshot>| {
-            while let Some(&(step, requested)) = pending.first() {
-                if step != sim.steps() {
-                    break;
-                }
-                let nodes = &sim.lattice.nodes;
-                out.push(Snapshot {
-                    requested,
-                    t: sim.time(),
-                    ux: nodes.iter().map(|&p| sim.ux[p]).collect(),
-                    uy: nodes.iter().map(|&p| sim.uy[p]).collect(),
-                    th: nodes.iter().map(|&p| sim.th[p]).collect(),
-                });
-                pending.remove(0);
-            }
-        };
-    let energy_every = if setup.energy_samples == 0 {
-        u64::MAX
-    } else {
-        (setup.steps / setup.energy_samples as u64).max(1)
-    };
-    let mut energy = Vec::new();
-    record(&sim, &mut times, &mut data);
-    take_snapshots(&sim, &mut pending, &mut snapshots);
-    let t_loop = Instant::now();
-    let report_every = (setup.steps / 200).max(1);
-    for n in 0..setup.steps {
-        if n % energy_every == 0 {
-            energy.push(sim.step_with_energy());
-        } else {
-            sim.step();
-        }
-        let done = n + 1;
-        if done % setup.sample_every == 0 {
-            record(&sim, &mut times, &mut data);
-        }
-        take_snapshots(&sim, &mut pending, &mut snapshots);
-        if (done % FINITE_CHECK_EVERY == 0 || done == setup.steps) && !sim.is_finite() {
-            return Err(PhysicalFailure::NonFinite {
-                t_us: sim.time(),
-                step: done,
-            });
-        }
-        if done % report_every == 0 {
-            progress(done, setup.steps);
-        }
-    }
-    let stepping_s = t_loop.elapsed().as_secs_f64();
+    let (dt, omega_max) = (spec.dt, spec.omega_max);
+    let mut sim = Simulation::new(spec);
+    let rec = record(&mut sim, plan, progress).map_err(|e| PhysicalFailure::NonFinite {
+        t_us: e.t_us,
+        step: e.step,
+    })?;
     let nodes = sim.lattice.node_count();
     let stats = RunStats {
-        steps: setup.steps,
+        steps: plan.steps,
         nodes,
         bonds: sim.lattice.bond_count(),
-        dt: setup.dt,
-        dt_crit: setup.dt_crit,
-        omega_max: setup.omega_max,
+        dt,
+        dt_crit: 2.0 / omega_max,
+        omega_max,
         wall_s: t_start.elapsed().as_secs_f64(),
-        stepping_s,
-        node_steps_per_s: nodes as f64 * setup.steps as f64 / stepping_s.max(1e-12),
-        energy,
+        stepping_s: rec.stepping_s,
+        node_steps_per_s: nodes as f64 * plan.steps as f64 / rec.stepping_s.max(1e-12),
+        energy: rec.energy,
         simd: sim.simd_name(),
     };
     Ok(RunOutput {
-        traces: Traces {
-            times,
-            receivers: setup.receivers.clone(),
-            data,
-        },
-        snapshots,
+        traces: rec.traces,
+        snapshots: rec.snapshots,
         stats,
     })
+}
+
+impl Stepper for Simulation {
+    fn lattice(&self) -> &Lattice {
+        &self.lattice
+    }
+    fn steps(&self) -> u64 {
+        Simulation::steps(self)
+    }
+    fn time(&self) -> f64 {
+        Simulation::time(self)
+    }
+    fn step(&mut self) {
+        Simulation::step(self)
+    }
+    fn step_with_energy(&mut self) -> EnergySample {
+        Simulation::step_with_energy(self)
+    }
+    fn is_finite(&self) -> bool {
+        Simulation::is_finite(self)
+    }
+    #[inline]
+    fn sample(&self, p: usize) -> [f64; 3] {
+        [self.ux[p], self.uy[p], self.th[p]]
+    }
 }

@@ -35,6 +35,7 @@ fn spec(domain: Domain, edge: EdgeCondition, dt: f64, zeta: f64) -> ModelSpec {
         zeta,
         dt,
         source: None,
+        omega_max: f64::NAN,
     }
 }
 
