@@ -347,3 +347,46 @@ impl Driver {
         Ok(Outcome::Responses(resp))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config;
+    use crate::dakota::params::parse_parameters;
+
+    const BASE: &str = include_str!("../dakota/copper.toml");
+
+    fn params(zeta: &str) -> String {
+        format!(
+            "3 variables\n{zeta} zeta\n0.2 xi\n0.04 inertia\n1 functions\n1 ASV_1:least_sq_term_1\n\
+             3 derivative_variables\n1 DVV_1:zeta\n2 DVV_2:xi\n3 DVV_3:inertia\n\
+             0 analysis_components\n1 eval_id\n0 metadata\n"
+        )
+    }
+
+    #[test]
+    fn numbers_on_parsed_keys_give_the_setup_of_the_text_overrides() {
+        let d = Driver::new(BASE, "copper.toml").unwrap();
+        let eval = &parse_parameters(&params("6.5e-02")).unwrap()[0];
+        let a = d.assignments(eval).unwrap();
+        let typed = d.setup_with(&a).unwrap().unwrap();
+        let text: Vec<String> = a.iter().map(|(k, v)| format!("{k}={v:?}")).collect();
+        let parsed = config::load(BASE, "copper.toml", &text).unwrap();
+        assert_eq!(typed.zeta, 0.065);
+        assert_eq!(typed.params, parsed.params);
+        assert_eq!((typed.dt, typed.steps), (parsed.dt, parsed.steps));
+        assert_eq!(typed.receivers, parsed.receivers);
+        assert_eq!(typed.energy_samples, 0);
+    }
+
+    #[test]
+    fn a_nan_variable_is_refused_by_name() {
+        let d = Driver::new(BASE, "copper.toml").unwrap();
+        let eval = &parse_parameters(&params("NaN")).unwrap()[0];
+        let e = d.evaluate(eval).unwrap_err().to_string();
+        assert_eq!(
+            e,
+            "parameters file: variable `zeta` = NaN: must be a finite number (it sets `damping.zeta`)"
+        );
+    }
+}

@@ -3,6 +3,13 @@
 //! Units follow docs/physics.md: mm, µs, mg; stiffness kN/mm (1 GPa·m = 1000 kN/mm); inertia
 //! mg·mm²; density kg/m³ of the 2D cell at 1 m thickness. Every physical field's unit is stated
 //! on the field. Validation happens once, here; everything downstream trusts a `Setup`.
+//!
+//! The `[analysis]` and `[dakota]` tables are typed ([`AnalysisSettings`], [`DriverSettings`])
+//! and checked here too. Changes to a configuration are typed [`Override`]s (`--set` text is
+//! parsed into one at the command-line edge), applied with [`RawConfig::apply`]. A `Setup`
+//! builds the inputs of the core, which knows nothing of configurations: [`Setup::model`] and
+//! [`Setup::record_plan`] for a run ([`Setup::run`], [`Setup::run_fem`]) and
+//! [`Setup::analysis_input`] for the analysis.
 
 mod dakota;
 mod overrides;

@@ -58,8 +58,8 @@ pub use stepper::FemSimulation;
 
 use crate::bloch::LatticeParams;
 use crate::lattice::Lattice;
-use crate::sim::record::{record, RecordPlan, Stepper};
-use crate::sim::run::{RunOutput, RunStats};
+use crate::sim::record::{record, Figures, RecordPlan, Stepper};
+use crate::sim::run::RunOutput;
 use crate::sim::{EnergySample, ModelSpec};
 
 /// Why an FEM model or run could not be built or finished.
@@ -129,25 +129,16 @@ pub fn execute_fem(
         t_us: e.t_us,
         step: e.step,
     })?;
-    let nodes = sim.lattice().node_count();
-    let stats = RunStats {
-        steps: plan.steps,
-        nodes,
-        bonds: edges,
-        dt: spec.dt,
-        dt_crit,
-        omega_max,
-        wall_s: t_start.elapsed().as_secs_f64(),
-        stepping_s: rec.stepping_s,
-        node_steps_per_s: nodes as f64 * plan.steps as f64 / rec.stepping_s.max(1e-12),
-        energy: rec.energy,
-        simd: "fem-scalar",
-    };
-    Ok(RunOutput {
-        traces: rec.traces,
-        snapshots: rec.snapshots,
-        stats,
-    })
+    Ok(rec.output(
+        t_start,
+        Figures {
+            bonds: edges,
+            dt: spec.dt,
+            dt_crit,
+            omega_max,
+            simd: "fem-scalar",
+        },
+    ))
 }
 
 impl Stepper for FemSimulation {

@@ -9,7 +9,7 @@
 
 use std::time::Instant;
 
-use super::run::{Receiver, Snapshot, Traces};
+use super::run::{Receiver, RunOutput, RunStats, Snapshot, Traces};
 use super::{EnergySample, Source, SourceMode};
 use crate::lattice::{EdgeCondition, Lattice};
 
@@ -57,6 +57,46 @@ pub struct Recording {
     pub energy: Vec<EnergySample>,
     /// Wall time of the time stepping (s).
     pub stepping_s: f64,
+    /// Steps taken and the stepper's node count.
+    pub steps: u64,
+    pub nodes: usize,
+}
+
+/// What a stepper reports about its model in [`RunStats`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Figures {
+    /// Bonds (lattice) or mesh edges (FEM).
+    pub bonds: usize,
+    /// Δt, Δt_cr (µs) and Ω_max (rad/µs).
+    pub dt: f64,
+    pub dt_crit: f64,
+    pub omega_max: f64,
+    /// The instruction set of the sweep.
+    pub simd: &'static str,
+}
+
+impl Recording {
+    /// The run's output, its wall time counted from `t_start`.
+    pub fn output(self, t_start: Instant, f: Figures) -> RunOutput {
+        let nodes = self.nodes;
+        RunOutput {
+            stats: RunStats {
+                steps: self.steps,
+                nodes,
+                bonds: f.bonds,
+                dt: f.dt,
+                dt_crit: f.dt_crit,
+                omega_max: f.omega_max,
+                wall_s: t_start.elapsed().as_secs_f64(),
+                stepping_s: self.stepping_s,
+                node_steps_per_s: nodes as f64 * self.steps as f64 / self.stepping_s.max(1e-12),
+                energy: self.energy,
+                simd: f.simd,
+            },
+            traces: self.traces,
+            snapshots: self.snapshots,
+        }
+    }
 }
 
 /// The state became non-finite at `t_us`, after `step` steps.
@@ -143,6 +183,8 @@ pub fn record<S: Stepper>(
         snapshots,
         energy,
         stepping_s: t_loop.elapsed().as_secs_f64(),
+        steps,
+        nodes: sim.lattice().node_count(),
     })
 }
 

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use super::record::{record, RecordPlan, Stepper};
+use super::record::{record, Figures, RecordPlan, Stepper};
 use super::{EnergySample, ModelSpec, Simulation};
 use crate::error::PhysicalFailure;
 use crate::lattice::Lattice;
@@ -109,25 +109,16 @@ pub fn execute(
         t_us: e.t_us,
         step: e.step,
     })?;
-    let nodes = sim.lattice.node_count();
-    let stats = RunStats {
-        steps: plan.steps,
-        nodes,
-        bonds: sim.lattice.bond_count(),
-        dt,
-        dt_crit: 2.0 / omega_max,
-        omega_max,
-        wall_s: t_start.elapsed().as_secs_f64(),
-        stepping_s: rec.stepping_s,
-        node_steps_per_s: nodes as f64 * plan.steps as f64 / rec.stepping_s.max(1e-12),
-        energy: rec.energy,
-        simd: sim.simd_name(),
-    };
-    Ok(RunOutput {
-        traces: rec.traces,
-        snapshots: rec.snapshots,
-        stats,
-    })
+    Ok(rec.output(
+        t_start,
+        Figures {
+            bonds: sim.lattice.bond_count(),
+            dt,
+            dt_crit: 2.0 / omega_max,
+            omega_max,
+            simd: sim.simd_name(),
+        },
+    ))
 }
 
 impl Stepper for Simulation {
