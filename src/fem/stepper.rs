@@ -18,7 +18,7 @@ use rayon::prelude::*;
 
 use super::{FemError, FemModel};
 use crate::lattice::{EdgeCondition, Lattice};
-use crate::sim::record::{initial_displacement, EdgeFactors};
+use crate::sim::record::{initial_displacement, step_factors};
 use crate::sim::{EnergySample, Source, SourceMode};
 
 /// Rows handled by one parallel task. Results do not depend on it.
@@ -110,9 +110,9 @@ impl FemSimulation {
             }
         }
         let total = lat.exists.len();
-        let edges = EdgeFactors::new(lat, edge, dt);
-        let dtm = edges.dt_over(lat, dt, &model.mass);
-        let decay = edges.decay;
+        let mut dtm = vec![0.0; total];
+        let mut decay = vec![1.0; total];
+        step_factors(lat, edge, dt, &[&model.mass], &mut [&mut dtm], &mut decay);
         let mut row_nodes = Vec::with_capacity(lat.ny);
         let mut k = 0;
         for j in 0..lat.ny {

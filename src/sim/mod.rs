@@ -22,7 +22,6 @@ use rayon::prelude::*;
 use crate::lattice::{EdgeCondition, Lattice, DIRECTIONS, FULL_MASK};
 use field::Field;
 use kernel::{boundary_node, interior_run, Inputs, KernelConsts, RowOut, Stencil};
-use record::EdgeFactors;
 pub use source::{Source, SourceMode, Wavelet};
 
 /// Everything that defines a run, in model units. Built by the config layer after validation.
@@ -169,10 +168,17 @@ impl Simulation {
         let lat = spec.lattice;
         let total = lat.exists.len();
         let dt = spec.dt;
-        let edges = EdgeFactors::new(&lat, spec.edge, dt);
-        let dtm = Field::from_slice(&edges.dt_over(&lat, dt, &spec.mass), 9);
-        let dti = Field::from_slice(&edges.dt_over(&lat, dt, &spec.inertia), 10);
-        let decay = Field::from_slice(&edges.decay, 11);
+        let mut dtm = Field::filled(total, 0.0, 9);
+        let mut dti = Field::filled(total, 0.0, 10);
+        let mut decay = Field::filled(total, 1.0, 11);
+        record::step_factors(
+            &lat,
+            spec.edge,
+            dt,
+            &[&spec.mass, &spec.inertia],
+            &mut [&mut dtm, &mut dti],
+            &mut decay,
+        );
         let force_node = spec
             .source
             .filter(|s| s.mode == SourceMode::Force)

@@ -4,8 +4,9 @@
 //! traces every `sample_every` steps, snapshots at their steps, energy samples, a finiteness
 //! check every [`FINITE_CHECK_EVERY`] steps and at the end, and progress reports.
 //!
-//! The set-up both steppers share (Δt/m with held nodes, the sponge's velocity decay, the
-//! displacement source's value at t = 0) is here too, so it exists once.
+//! The set-up both steppers share ([`step_factors`]: Δt/m with held nodes, the sponge's
+//! velocity decay; [`initial_displacement`]: the displacement source at t = 0) is here too,
+//! so it exists once.
 
 use std::time::Instant;
 
@@ -188,50 +189,41 @@ pub fn record<S: Stepper>(
     })
 }
 
-/// What the edge condition does to an explicit step, per padded index: the sponge's velocity
-/// decay exp(−γΔt), γ(δ) = γ_max (1 − δ/W)² within W of the outer edge (1 elsewhere), and the
-/// nodes held fixed (the outer boundary for [`EdgeCondition::Fixed`]), whose Δt/m is 0.
-#[derive(Debug, Clone, PartialEq)]
-pub struct EdgeFactors {
-    pub decay: Vec<f64>,
-    pub held: Vec<usize>,
-}
-
-impl EdgeFactors {
-    pub fn new(lat: &Lattice, edge: EdgeCondition, dt: f64) -> EdgeFactors {
-        let mut decay = vec![1.0; lat.exists.len()];
+/// Fill the per-node factors of an explicit step, per padded index, in place (the arrays
+/// come preallocated, `dt_over` zeroed and `decay` at 1): `dt_over[k][p] = Δt/masses[k][p]`
+/// at the nodes with mass (Δt/m, Δt/I, …), 0 at the nodes held fixed (the outer boundary for
+/// [`EdgeCondition::Fixed`]); and the sponge's velocity decay exp(−γΔt), γ(δ) = γ_max
+/// (1 − δ/W)² within W of the outer edge.
+pub fn step_factors(
+    lat: &Lattice,
+    edge: EdgeCondition,
+    dt: f64,
+    masses: &[&[f64]],
+    dt_over: &mut [&mut [f64]],
+    decay: &mut [f64],
+) {
+    for &p in &lat.nodes {
+        for (m, out) in masses.iter().zip(dt_over.iter_mut()) {
+            if m[p] > 0.0 {
+                out[p] = dt / m[p];
+            }
+        }
         if let EdgeCondition::Absorbing { width, strength } = edge {
-            for &p in &lat.nodes {
-                let (x, y) = lat.position(p);
-                if let Some(delta) = lat.distance_to_outer_edge(x, y) {
-                    if delta < width {
-                        let r = 1.0 - delta.max(0.0) / width;
-                        decay[p] = (-strength * r * r * dt).exp();
-                    }
+            let (x, y) = lat.position(p);
+            if let Some(delta) = lat.distance_to_outer_edge(x, y) {
+                if delta < width {
+                    let r = 1.0 - delta.max(0.0) / width;
+                    decay[p] = (-strength * r * r * dt).exp();
                 }
             }
         }
-        let held = if edge == EdgeCondition::Fixed {
-            lat.outer_boundary()
-        } else {
-            Vec::new()
-        };
-        EdgeFactors { decay, held }
     }
-
-    /// Δt/m per padded index for the masses (or inertias) `mass`: 0 at held nodes, at
-    /// entries without mass and off the nodes.
-    pub fn dt_over(&self, lat: &Lattice, dt: f64, mass: &[f64]) -> Vec<f64> {
-        let mut out = vec![0.0; lat.exists.len()];
-        for &p in &lat.nodes {
-            if mass[p] > 0.0 {
-                out[p] = dt / mass[p];
+    if edge == EdgeCondition::Fixed {
+        for p in lat.outer_boundary() {
+            for out in dt_over.iter_mut() {
+                out[p] = 0.0;
             }
         }
-        for &p in &self.held {
-            out[p] = 0.0;
-        }
-        out
     }
 }
 
