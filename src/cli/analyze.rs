@@ -100,7 +100,7 @@ pub fn run(a: AnalyzeArgs) -> Result<()> {
         .into());
     }
     let setup = config::load(&text, &name, &a.overrides).map_err(|e| InputError(e.to_string()))?;
-    let settings = AnalysisSettings::from_setup(&setup).map_err(|e| InputError(e.to_string()))?;
+    let settings = setup.analysis_settings();
     let (body, tr_name) = if traces_in {
         read_input(&a.dir, "traces")?
     } else {

@@ -14,11 +14,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde_json::json;
 
 use super::{progress_allowed, ConfigSource, InputError, ThreadArgs};
+use crate::analysis::analyze;
 use crate::analysis::dispersion::phase_at_source_frequency;
-use crate::analysis::{analyze, AnalysisSettings};
-use crate::config::{estimate, Setup};
+use crate::config::{estimate, RawConfig, Setup};
 use crate::io::{self, write_atomic, write_atomic_with};
-use crate::sim::run::{execute, RunOutput};
+use crate::sim::run::RunOutput;
 
 #[derive(Args, Debug)]
 pub struct RunArgs {
@@ -41,13 +41,14 @@ pub struct RunArgs {
 
 pub fn run(a: RunArgs) -> Result<()> {
     a.threads.install()?;
-    let setup = a.source.load("paper-table2")?;
+    let (raw, name) = a.source.load_raw("paper-table2")?;
+    let setup = Setup::from_raw(&raw, &name).map_err(super::input)?;
     for w in &setup.warnings {
         eprintln!("warning: {w}");
     }
     let dir = match &a.out {
         Some(d) if !super::is_stdio(d) => d,
-        _ => return run_to_stdout(&a, &setup),
+        _ => return run_to_stdout(&a, &setup, &raw),
     };
     if dir.exists() && !dir.is_dir() {
         return Err(InputError(format!(
@@ -56,17 +57,11 @@ pub fn run(a: RunArgs) -> Result<()> {
         ))
         .into());
     }
-    // Analysis settings are checked before the run so a typo costs nothing.
-    let analysis_settings =
-        match setup.raw.analysis {
-            Some(_) => Some(AnalysisSettings::from_setup(&setup).map_err(|e| {
-                InputError(format!("{}: {e}", a.source.display_name("paper-table2")))
-            })?),
-            None => None,
-        };
+    // Analysis settings were checked with the configuration, so a typo costs nothing.
+    let analysis_settings = setup.analysis.clone();
     let out = simulate(&setup, a.quiet)?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    write_outputs(dir, &setup, &out)?;
+    write_outputs(dir, &setup, &raw.to_toml(), &out)?;
     if let Some(settings) = analysis_settings {
         let an = analyze(&setup, &out.traces, &settings)?;
         super::analyze::write_analysis_files(dir, &out.traces, &an, &settings, None)?;
@@ -97,7 +92,7 @@ pub fn run(a: RunArgs) -> Result<()> {
 }
 
 /// The run as a pipeline stage: traces.csv to stdout (see the module documentation).
-fn run_to_stdout(a: &RunArgs, setup: &Setup) -> Result<()> {
+fn run_to_stdout(a: &RunArgs, setup: &Setup, raw: &RawConfig) -> Result<()> {
     if a.plot {
         return Err(
             InputError("--plot draws into the output directory: give --out DIR".into()).into(),
@@ -108,11 +103,11 @@ fn run_to_stdout(a: &RunArgs, setup: &Setup) -> Result<()> {
             "{}: `output.snapshots` = {:?}: snapshots are files and need --out DIR (stdout \
              carries only traces.csv); give --out or set output.snapshots = []",
             a.source.display_name("paper-table2"),
-            setup.raw.output.snapshots
+            raw.output.snapshots
         ))
         .into());
     }
-    if setup.raw.analysis.is_some() && !a.quiet {
+    if setup.analysis.is_some() && !a.quiet {
         eprintln!(
             "note: the [analysis] table is not run without --out; pipe the traces into \
              `mlsm analyze --config CONFIG -`"
@@ -159,7 +154,7 @@ pub fn simulate(setup: &Setup, quiet: bool) -> Result<RunOutput> {
     } else {
         None
     };
-    let result = execute(setup, |done, _| {
+    let result = setup.run(|done, _| {
         if let Some(b) = &bar {
             b.set_position(done);
         }
@@ -170,7 +165,8 @@ pub fn simulate(setup: &Setup, quiet: bool) -> Result<RunOutput> {
     Ok(result?)
 }
 
-pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
+/// Write a run's files; `config_toml` is the effective configuration.
+pub fn write_outputs(dir: &Path, setup: &Setup, config_toml: &str, out: &RunOutput) -> Result<()> {
     write_atomic_with(&dir.join("traces.csv"), |w| {
         io::write_traces_csv(w, &out.traces)
     })?;
@@ -180,7 +176,7 @@ pub fn write_outputs(dir: &Path, setup: &Setup, out: &RunOutput) -> Result<()> {
             io::vtk::write_snapshot_vtu(w, &setup.lattice, snap)
         })?;
     }
-    write_atomic(&dir.join("config.toml"), setup.effective_toml().as_bytes())?;
+    write_atomic(&dir.join("config.toml"), config_toml.as_bytes())?;
     write_atomic(&dir.join("run.json"), run_json(setup, out).as_bytes())?;
     Ok(())
 }

@@ -31,13 +31,13 @@ use rayon::prelude::*;
 use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
 use crate::analysis::dispersion::{Branches, Wave};
 use crate::analysis::spectra::{receiver_spectra, Component};
-use crate::analysis::{analyze, window_speeds, Analysis, AnalysisSettings};
+use crate::analysis::{analyze, window_speeds, Analysis};
 use crate::bloch::LatticeParams;
 use crate::config::{self, Setup};
 use crate::plot::{
     Axis, Figure, LegendPosition, LinePlot, LineStyle, Marker, RefLine, Series, PALETTE,
 };
-use crate::sim::run::{execute, RunOutput};
+use crate::sim::run::RunOutput;
 use crate::theory::{self, RotationLimit};
 
 /// Copper, Table 1: c_P/c_S = 4965/2572.
@@ -262,7 +262,7 @@ impl Run {
     }
 
     fn analysis(&self, study: &str) -> Result<Analysis, ReproduceError> {
-        let settings = AnalysisSettings::from_setup(&self.setup).map_err(|e| fail(study, e))?;
+        let settings = self.setup.analysis_settings();
         analyze(&self.setup, &self.out.traces, &settings).map_err(|e| fail(study, e))
     }
 }
@@ -275,7 +275,7 @@ fn run_all(study: &str, models: &[Model]) -> Result<Vec<Run>, ReproduceError> {
         .map(|(i, m)| {
             let name = format!("{study} run {i}");
             let setup = config::load(&m.toml(), &name, &[]).map_err(|e| fail(study, e))?;
-            let out = execute(&setup, |_, _| {}).map_err(|e| fail(study, e))?;
+            let out = setup.run(|_, _| {}).map_err(|e| fail(study, e))?;
             Ok(Run { setup, out })
         })
         .collect()
@@ -853,7 +853,10 @@ pub fn fig04_05(scale: Scale) -> Result<StudyOutput, ReproduceError> {
         "Model: {}; d = {} mm, R = {} mm, absorbing arc, Δt = 10 ns, 10 µs, ζ = 0.",
         scale_note(scale),
         runs[0].setup.params.d,
-        runs[0].setup.raw.lattice.radius.unwrap_or(f64::NAN)
+        match runs[0].setup.lattice.domain {
+            crate::lattice::Domain::HalfDisc { radius } => radius,
+            _ => f64::NAN,
+        }
     );
     out.markdown = md;
     Ok(out)
