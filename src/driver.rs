@@ -39,26 +39,6 @@ use crate::dakota::results::{Responses, ResultsFormat};
 use crate::error::ConfigError;
 use crate::sim::run::{execute, Traces};
 
-/// How results are written (the deck's `results_format`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ResultsFormatKind {
-    #[default]
-    Standard,
-    Labeled,
-    Json,
-}
-
-impl ResultsFormatKind {
-    pub fn format(self) -> ResultsFormat {
-        match self {
-            ResultsFormatKind::Standard => ResultsFormat::Standard,
-            ResultsFormatKind::Labeled => ResultsFormat::StandardLabeled,
-            ResultsFormatKind::Json => ResultsFormat::Json,
-        }
-    }
-}
-
 /// The `[dakota]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -70,7 +50,7 @@ pub struct DriverSettings {
     #[serde(default)]
     pub responses: Vec<String>,
     #[serde(default)]
-    pub results_format: ResultsFormatKind,
+    pub results_format: ResultsFormat,
     /// Relative finite-difference step of driver-side gradients.
     #[serde(default = "default_fd_step")]
     pub fd_step: f64,

@@ -43,32 +43,28 @@
 //!
 //! ## Layers
 //! * pure: [`setup`] (deck → problem), [`problem`] (evaluation ids, cache, failure capture,
-//!   history), [`output`] (summary, Dakota-style blocks, tabular file), [`dakota_output`]
-//!   (reading a real Dakota run's final blocks), [`command`] (driver-string splitting);
+//!   history), [`command`] (driver-string splitting); the summary, Dakota-style blocks and
+//!   tabular file, written and read, are [`crate::dakota::output`]'s;
 //! * I/O: [`runner`] (processes, files, work directories; the in-process driver). The CLI
 //!   (`cli::calibrate`) reads the deck and data files, picks the solver and writes outputs.
 
 pub mod command;
-pub mod dakota_output;
 mod error;
-pub mod output;
 pub mod problem;
 pub mod restart;
 pub mod runner;
 pub mod setup;
 
+pub use crate::dakota::output::log::{dakota_blocks, parse_dakota_output};
+pub use crate::dakota::output::tabular::{tabular, TabularRow};
+pub use crate::dakota::output::{Counts, Interval, Iterate, Named, Summary};
 pub use command::{split_driver, CommandError};
-pub use dakota_output::parse_dakota_output;
 pub use error::CalibrateError;
-pub use output::{dakota_blocks, tabular, Counts, Interval, Iterate, Named, Summary, TabularRow};
 pub use problem::{
     build_evaluation, interpret_results, Abort, DriverOutcome, EvalEvent, Evaluator, HistoryEntry,
     Problem, ProblemLog, Request, Restart, RestartSink, RunCounts,
 };
-pub use runner::{
-    in_process_config, params_format_of, results_format_of, ForkEvaluator, ForkSettings,
-    InProcessEvaluator,
-};
+pub use runner::{in_process_config, ForkEvaluator, ForkSettings, InProcessEvaluator};
 pub use setup::{keyword_line, solver_settings, Calibration, ResidualTransform};
 
 use crate::dakota::deck::CalibrationDeck;

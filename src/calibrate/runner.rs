@@ -50,26 +50,6 @@ use super::error::CalibrateError;
 use super::problem::{interpret_results, DriverOutcome, Evaluator, Request, RestartSink};
 use super::setup::keyword_line;
 
-/// The deck's `parameters_format` as the params writer's format.
-pub fn params_format_of(deck: &CalibrationDeck) -> ParamsFormat {
-    use crate::dakota::deck::ParametersFormat as P;
-    match deck.interface.parameters_format {
-        P::Standard => ParamsFormat::Standard,
-        P::Aprepro => ParamsFormat::Aprepro,
-        P::Json => ParamsFormat::Json,
-    }
-}
-
-/// The deck's `results_format` as the results reader's format.
-pub fn results_format_of(deck: &CalibrationDeck) -> ResultsFormat {
-    use crate::dakota::deck::ResultsFormat as R;
-    match deck.interface.results_format {
-        R::Standard { labeled: false } => ResultsFormat::Standard,
-        R::Standard { labeled: true } => ResultsFormat::StandardLabeled,
-        R::Json => ResultsFormat::Json,
-    }
-}
-
 /// Each driver's share of the analysis components as the parameters file lists them: the
 /// component, then the driver string as written in the deck (`c1 AC_1:drv.py --flag a`).
 pub fn driver_components<'a>(
@@ -181,8 +161,8 @@ impl ForkSettings {
             results_file: i.results_file.clone(),
             file_tag: i.effective_file_tag(),
             file_save: i.file_save,
-            parameters_format: params_format_of(deck),
-            results_format: results_format_of(deck),
+            parameters_format: i.parameters_format,
+            results_format: i.results_format,
             work_directory: i.work_directory.clone(),
             allow_existing_results: i.allow_existing_results,
             concurrency,
@@ -825,7 +805,7 @@ impl InProcessEvaluator {
         let Some(ev) = evals.first() else {
             return no_results("no evaluation in the parameters".into());
         };
-        let fmt = self.driver.settings.results_format.format();
+        let fmt = self.driver.settings.results_format;
         let body = match self.driver.evaluate(ev) {
             Err(e) => return no_results(e.to_string()),
             Ok(Outcome::Fail(_)) => write_fail(fmt),

@@ -26,16 +26,16 @@ use anyhow::{bail, Context, Result};
 use clap::{Args, ValueEnum};
 
 use super::{emit, InputError, ThreadArgs};
-use crate::calibrate::output::c_sci;
 use crate::calibrate::restart::{header_line, parse_journal, Header, Served};
 use crate::calibrate::runner::RestartWriter;
 use crate::calibrate::{
-    abort_error, dakota_blocks, in_process_config, params_format_of, parse_dakota_output,
-    results_format_of, run_study, solve, summarize, tabular, tabular_response_names, tabular_rows,
-    CalibrateError, Calibration, EvalEvent, Evaluator, ForkEvaluator, ForkSettings,
-    InProcessEvaluator, ProblemLog, Restart, RestartSink,
+    abort_error, dakota_blocks, in_process_config, parse_dakota_output, run_study, solve,
+    summarize, tabular, tabular_response_names, tabular_rows, CalibrateError, Calibration,
+    EvalEvent, Evaluator, ForkEvaluator, ForkSettings, InProcessEvaluator, ProblemLog, Restart,
+    RestartSink,
 };
 use crate::dakota::deck::{parse_deck, CalibrationDeck};
+use crate::dakota::output::c_sci;
 use crate::driver::Driver;
 use crate::io::write_atomic;
 
@@ -496,8 +496,8 @@ fn run_builtin(
             );
             Box::new(InProcessEvaluator::new(
                 driver,
-                params_format_of(&deck),
-                results_format_of(&deck),
+                deck.interface.parameters_format,
+                deck.interface.results_format,
                 fork.components.first().cloned().unwrap_or_default(),
             ))
         }

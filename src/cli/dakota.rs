@@ -91,7 +91,7 @@ pub fn run(a: DakotaArgs) -> Result<()> {
         ))
     })?;
     let evals = parse_parameters(&text).map_err(|e| setup(format!("{}: {e}", params.display())))?;
-    let format = driver.settings.results_format.format();
+    let format = driver.settings.results_format;
     let mut outcomes = Vec::with_capacity(evals.len());
     for ev in &evals {
         let o = driver.evaluate(ev).map_err(|e| {

@@ -79,6 +79,7 @@ mod types;
 #[cfg(test)]
 mod tests;
 
+pub use super::format::{ParamsFormat, ResultsFormat};
 pub use data::parse_calibration_data;
 pub use error::{DeckError, DeckErrorKind, DeckWarning};
 pub use token::{tokenize, Token, TokenKind};
@@ -86,10 +87,9 @@ pub use types::{
     CalibrationDataSpec, CalibrationDeck, CalibrationResponses, Concurrency, ContinuousDesign,
     DataFileFormat, Deactivate, Environment, ExperimentData, FailureCapture, FdStepType,
     GradientSource, Gradients, Interface, IntervalType, Nl2solSettings, NumericalGradients,
-    OutputLevel, ParameterStudy, ParametersFormat, ResponseKind, ResultsFormat, ScaleType,
-    SingleModel, TabularData, TabularFormat, VarianceType, VectorSpec, WorkDirectory,
-    DEFAULT_CONVERGENCE_TOLERANCE, DEFAULT_FUNCTION_PRECISION, DEFAULT_MAX_FUNCTION_EVALUATIONS,
-    DEFAULT_MAX_ITERATIONS,
+    OutputLevel, ParameterStudy, ResponseKind, ScaleType, SingleModel, TabularData, TabularFormat,
+    VarianceType, VectorSpec, WorkDirectory, DEFAULT_CONVERGENCE_TOLERANCE,
+    DEFAULT_FUNCTION_PRECISION, DEFAULT_MAX_FUNCTION_EVALUATIONS, DEFAULT_MAX_ITERATIONS,
 };
 
 /// Parse and validate a Dakota deck for NL2SOL calibration.

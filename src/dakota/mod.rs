@@ -33,7 +33,9 @@
 
 mod cnum;
 pub mod deck;
+pub mod format;
 mod json;
+pub mod output;
 pub mod params;
 pub mod results;
 

@@ -39,34 +39,11 @@
 //! reads as no metadata.  Everything else is checked strictly and reported
 //! with its line number.
 
-use std::fmt;
-
 use serde::Serialize;
 use thiserror::Error;
 
 use super::cnum::{c_sci15, pad_left_bytes, pad_right_bytes};
-
-/// Which of Dakota's three parameters-file formats a text is in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum ParamsFormat {
-    /// `parameters_format standard` (the default).
-    Standard,
-    /// `parameters_format aprepro`.
-    Aprepro,
-    /// `parameters_format json`.
-    Json,
-}
-
-impl fmt::Display for ParamsFormat {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Self::Standard => "standard",
-            Self::Aprepro => "aprepro",
-            Self::Json => "json",
-        })
-    }
-}
+pub use super::format::ParamsFormat;
 
 /// A variable's value with its type (docs/dakota-protocol.md §2.3: reals, integers, strings).
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -750,7 +727,9 @@ fn parse_aprepro_block(lines: &mut Lines<'_>) -> Result<Evaluation, ParamsError>
 // ---------------------------------------------------------------------------
 // JSON format
 
-use super::json::{self, JValue};
+use serde_json::Value as JValue;
+
+use super::json::{self, JsonNumber};
 
 fn parse_json(text: &str) -> Result<Vec<Evaluation>, ParamsError> {
     let root = json::parse(text).map_err(|e| ParamsError::JsonSyntax {
@@ -809,9 +788,9 @@ fn json_evaluation(evaluation: usize, v: &JValue, prefix: &str) -> Result<Evalua
         let value = match item.get("value") {
             Some(JValue::String(s)) => VarValue::Str(s.clone()),
             // An integer literal is an integer variable, anything else a real (§2.3).
-            Some(JValue::Number(n)) => match n.int {
-                Some(i) => VarValue::Integer(i),
-                None => VarValue::Real(n.f),
+            Some(JValue::Number(n)) => match json::number(n) {
+                JsonNumber::Integer(i) => VarValue::Integer(i),
+                JsonNumber::Real(x) => VarValue::Real(x),
             },
             _ => return Err(field_err(format!("{path}.value"), "a number or a string")),
         };
@@ -830,7 +809,7 @@ fn json_evaluation(evaluation: usize, v: &JValue, prefix: &str) -> Result<Evalua
             .ok_or_else(|| field_err(format!("{path}.label"), "a string"))?;
         let asv = item
             .get("active_set")
-            .and_then(JValue::as_u64)
+            .and_then(json::as_count)
             .and_then(|a| u8::try_from(a).ok())
             .filter(|&a| a <= 7)
             .ok_or_else(|| field_err(format!("{path}.active_set"), "an integer 0..=7"))?;
@@ -843,8 +822,7 @@ fn json_evaluation(evaluation: usize, v: &JValue, prefix: &str) -> Result<Evalua
     let n_vars = variables.len();
     let mut derivative_variables = Vec::new();
     for (i, item) in get_array("derivative_variables", true)?.iter().enumerate() {
-        let id = item
-            .as_u64()
+        let id = json::as_count(item)
             .and_then(|id| usize::try_from(id).ok())
             .filter(|&id| validate_dvv_id(id, n_vars))
             .ok_or_else(|| {
@@ -878,8 +856,8 @@ fn json_evaluation(evaluation: usize, v: &JValue, prefix: &str) -> Result<Evalua
 
     let eval_id = match v.get("eval_id") {
         Some(JValue::String(s)) => s.clone(),
-        Some(n @ JValue::Number(_)) if n.as_u64().is_some() => {
-            n.as_u64().map(|u| u.to_string()).unwrap_or_default()
+        Some(n @ JValue::Number(_)) if json::as_count(n).is_some() => {
+            json::as_count(n).map(|u| u.to_string()).unwrap_or_default()
         }
         _ => {
             return Err(field_err(

@@ -50,6 +50,8 @@ use crate::plot::{
     robust_colour_limit, Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker,
     RefLine, Series,
 };
+use crate::signal::compare::{normalised_l2, onset_time};
+use crate::signal::xcorr::windowed_delay;
 use crate::sim::run::{execute, RunOutput};
 use crate::theory::{
     rayleigh_speed, rayleigh_speed_frozen_rotation, LatticeLongWave, RotationLimit,
@@ -350,81 +352,6 @@ pub fn snapshots(scale: Scale) -> Result<StudyOutput, ReproduceError> {
     })
 }
 
-/// Normalised L2 difference ‖a − b‖/‖b‖ over the samples with t in [t0, t1].
-pub fn normalised_l2(times: &[f64], a: &[f64], b: &[f64], t0: f64, t1: f64) -> f64 {
-    let (mut num, mut den) = (0.0, 0.0);
-    for ((t, x), y) in times.iter().zip(a).zip(b) {
-        if *t >= t0 && *t <= t1 {
-            num += (x - y) * (x - y);
-            den += y * y;
-        }
-    }
-    if den > 0.0 {
-        (num / den).sqrt()
-    } else {
-        f64::NAN
-    }
-}
-
-/// First time (µs) at which |u| reaches `level`, linearly interpolated between samples.
-pub fn onset_time(times: &[f64], u: &[f64], level: f64) -> Option<f64> {
-    let k = u.iter().position(|v| v.abs() >= level)?;
-    if k == 0 {
-        return times.first().copied();
-    }
-    let (a, b) = (u[k - 1].abs(), u[k].abs());
-    let w = if b > a { (level - a) / (b - a) } else { 1.0 };
-    Some(times[k - 1] + w * (times[k] - times[k - 1]))
-}
-
-/// Delay D (µs) that maximises Σ a(t)·b(t + D) over the samples of [t0, t1] of `a` (|D| ≤
-/// `max_lag`), refined by the vertex of the parabola through the three best lags: b(t) ≈
-/// a(t − D).
-pub fn xcorr_delay(
-    times: &[f64],
-    a: &[f64],
-    b: &[f64],
-    t0: f64,
-    t1: f64,
-    max_lag: f64,
-) -> Option<f64> {
-    let dt = times.get(1)? - times.first()?;
-    let lags = (max_lag / dt).round() as isize;
-    let idx: Vec<usize> = (0..times.len())
-        .filter(|&n| times[n] >= t0 && times[n] <= t1)
-        .collect();
-    let r = |tau: isize| -> f64 {
-        idx.iter()
-            .filter_map(|&n| {
-                let m = n as isize + tau;
-                (m >= 0 && (m as usize) < b.len()).then(|| a[n] * b[m as usize])
-            })
-            .sum()
-    };
-    let vals: Vec<f64> = (-lags..=lags).map(r).collect();
-    let (best, _) = vals
-        .iter()
-        .enumerate()
-        .fold((0usize, f64::NEG_INFINITY), |acc, (i, &v)| {
-            if v > acc.1 {
-                (i, v)
-            } else {
-                acc
-            }
-        });
-    if best == 0 || best + 1 == vals.len() {
-        return None;
-    }
-    let (rm, r0, rp) = (vals[best - 1], vals[best], vals[best + 1]);
-    let den = rm - 2.0 * r0 + rp;
-    let delta = if den != 0.0 {
-        0.5 * (rm - rp) / den
-    } else {
-        0.0
-    };
-    Some(((best as isize - lags) as f64 + delta) * dt)
-}
-
 /// The comparison windows of a setup (µs): (t_on, end of the P window, end before reflections).
 fn windows(case: &Sec4, setup: &Setup) -> (f64, f64, f64) {
     let (cp, _, csf) = speeds(&setup.params);
@@ -554,7 +481,8 @@ fn refinement(
             frozen_all,
             relaxed_p: normalised_l2(&times, &ul, &ur, 0.0, t_p_end),
             relaxed_all,
-            delay_relaxed: xcorr_delay(&times, &ul, &ur, t_p_end, t_end, 1.5).unwrap_or(f64::NAN),
+            delay_relaxed: windowed_delay(&times, &ul, &ur, t_p_end, t_end, 1.5)
+                .unwrap_or(f64::NAN),
             order_frozen: order(prev.map(|r| r.frozen_all), frozen_all, d_prev),
             order_relaxed: order(prev.map(|r| r.relaxed_all), relaxed_all, d_prev),
         });
@@ -610,8 +538,79 @@ pub struct FemNumbers {
     pub conv_s: Vec<ConvergenceRow>,
 }
 
+/// Everything the Figs. 13–14 study computes, before any figure or text: its runs, their
+/// 10 mm u_y traces, the speeds and windows, and the numbers ([`FemNumbers`]).
+struct FemComputation {
+    case: Sec4,
+    classical: Setup,
+    relaxed: Setup,
+    oc: RunOutput,
+    or: RunOutput,
+    of: RunOutput,
+    ofz: RunOutput,
+    times: Vec<f64>,
+    uc: Vec<f64>,
+    ur: Vec<f64>,
+    uf: Vec<f64>,
+    uz: Vec<f64>,
+    p: LatticeParams,
+    frozen_material: Material,
+    finest: LevelTraces,
+    refine: Vec<RefinementRow>,
+    conv_p: Vec<ConvergenceRow>,
+    conv_s: Vec<ConvergenceRow>,
+    cols: Vec<usize>,
+    t_on: f64,
+    t_p_end: f64,
+    t_end: f64,
+    l2_classical_p: f64,
+    l2_classical_all: f64,
+    l2_relaxed_p: f64,
+    l2_relaxed_all: f64,
+    l2_frozen_p: f64,
+    l2_frozen_all: f64,
+    cp: f64,
+    csr: f64,
+    csf: f64,
+    cr_relaxed: f64,
+    cr_frozen: f64,
+    cr_frozen_navier: f64,
+    omega: f64,
+    cp_lsm_f: f64,
+    cp_fem_f: f64,
+    kd_p: f64,
+    dphase: f64,
+    tol_p: f64,
+    onset_fem: f64,
+    onset_classical: f64,
+    tol_onset: f64,
+    delay_r: f64,
+    delay_r_theory: f64,
+    d0: f64,
+    rate_p: f64,
+    rate_s: f64,
+    numbers: FemNumbers,
+}
+
 /// Figs. 13–14 and the FEM convergence, with the numbers as data.
 pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceError> {
+    let c = compute(scale)?;
+    let (fig13, table13) = fig13_snapshot(&c)?;
+    let (fig14, table14) = fig14_trace(&c)?;
+    let (fig_conv, table_conv) = convergence_figure(&c);
+    let (fig_ref, table_ref, table_fine) = refinement_figure(&c)?;
+    let out = StudyOutput {
+        tables: vec![table13, table14, table_conv, table_ref, table_fine],
+        figures: vec![fig13, fig14, fig_conv, fig_ref],
+        rows: report_rows(&c),
+        markdown: markdown(&c),
+    };
+    Ok((out, c.numbers))
+}
+
+/// The runs and the numbers of Figs. 13–14: the Sec. 4 model by the classical and the relaxed
+/// LSM and by both FEMs, the refinement study and the FEM's own convergence.
+fn compute(scale: Scale) -> Result<FemComputation, ReproduceError> {
     let st = STUDY_FEM;
     let case = Sec4::at(scale);
     let classical = case.setup(CLASSICAL_INERTIA_RATIO, st)?;
@@ -686,6 +685,9 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     let conv_s = standing_wave_convergence(&conv_params, Continuum::Relaxed, WaveMode::S, &cols)
         .map_err(|e| err(st, e))?;
 
+    let rate = |rows: &[ConvergenceRow]| rows.last().and_then(|r| r.rate).unwrap_or(f64::NAN);
+    let (rate_p, rate_s) = (rate(&conv_p), rate(&conv_s));
+
     let numbers = FemNumbers {
         t_on,
         t_p_end,
@@ -710,6 +712,70 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         conv_s: conv_s.clone(),
     };
 
+    Ok(FemComputation {
+        case,
+        classical,
+        relaxed,
+        oc,
+        or,
+        of,
+        ofz,
+        times,
+        uc,
+        ur,
+        uf,
+        uz,
+        p,
+        frozen_material,
+        finest,
+        refine,
+        conv_p,
+        conv_s,
+        cols,
+        t_on,
+        t_p_end,
+        t_end,
+        l2_classical_p,
+        l2_classical_all,
+        l2_relaxed_p,
+        l2_relaxed_all,
+        l2_frozen_p,
+        l2_frozen_all,
+        cp,
+        csr,
+        csf,
+        cr_relaxed,
+        cr_frozen,
+        cr_frozen_navier,
+        omega,
+        cp_lsm_f,
+        cp_fem_f,
+        kd_p,
+        dphase,
+        tol_p,
+        onset_fem,
+        onset_classical,
+        tol_onset,
+        delay_r,
+        delay_r_theory,
+        d0,
+        rate_p,
+        rate_s,
+        numbers,
+    })
+}
+
+/// Fig. 13: the u_y snapshots of the four runs on the same nodes, and their table.
+fn fig13_snapshot(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceError> {
+    let st = STUDY_FEM;
+    let lat = &c.classical.lattice;
+    let case = c.case;
+    let classical = &c.classical;
+    let relaxed = &c.relaxed;
+    let oc = &c.oc;
+    let or = &c.or;
+    let of = &c.of;
+    let ofz = &c.ofz;
     // Fig. 13.
     let limit = colour_limit(&classical, &[&oc, &or, &of, &ofz]);
     let fig13 = Figure::new(format!(
@@ -727,7 +793,6 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         limit,
         st,
     )?);
-    let lat = &classical.lattice;
     let mut csv13 = String::from(
         "x_mm,y_mm,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm,uy_fem_frozen_mm\n",
     );
@@ -746,9 +811,46 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             );
         }
     }
+    Ok((
+        NamedFigure {
+            name: "fig13_fem_snapshot".into(),
+            figure: fig13,
+            width: 1400,
+            height: 860,
+        },
+        Table {
+            name: "fig13_fem_snapshot".into(),
+            csv: csv13,
+        },
+    ))
+}
 
-    // Fig. 14.
+/// Fig. 14: the 10 mm u_y traces of the four runs, and their table.
+fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceError> {
     let r = RECEIVER_MM;
+    let case = c.case;
+    let times = &c.times;
+    let uc = &c.uc;
+    let ur = &c.ur;
+    let uf = &c.uf;
+    let uz = &c.uz;
+    let t_on = c.t_on;
+    let t_p_end = c.t_p_end;
+    let t_end = c.t_end;
+    let l2_classical_p = c.l2_classical_p;
+    let l2_classical_all = c.l2_classical_all;
+    let l2_relaxed_p = c.l2_relaxed_p;
+    let l2_relaxed_all = c.l2_relaxed_all;
+    let l2_frozen_p = c.l2_frozen_p;
+    let l2_frozen_all = c.l2_frozen_all;
+    let cp = c.cp;
+    let csr = c.csr;
+    let csf = c.csf;
+    let cr_relaxed = c.cr_relaxed;
+    let cr_frozen = c.cr_frozen;
+    let onset_fem = c.onset_fem;
+    let onset_classical = c.onset_classical;
+    // Fig. 14.
     let marks = |lp: LinePlot, cs: f64, cr: f64| {
         lp.ref_line(RefLine::vertical(t_on + r / cp).label("P"))
             .ref_line(RefLine::vertical(t_on + r / cs).label("S"))
@@ -842,7 +944,26 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             uf[k], uc[k], ur[k], uz[k]
         );
     }
+    Ok((
+        NamedFigure {
+            name: "fig14_fem_trace".into(),
+            figure: fig14,
+            width: 1200,
+            height: 1700,
+        },
+        Table {
+            name: "fig14_fem_trace".into(),
+            csv: csv14,
+        },
+    ))
+}
 
+/// The FEM's convergence on standing plane waves: figure and table.
+fn convergence_figure(c: &FemComputation) -> (NamedFigure, Table) {
+    let conv_p = &c.conv_p;
+    let conv_s = &c.conv_s;
+    let rate_p = c.rate_p;
+    let rate_s = c.rate_s;
     // Convergence figure and table.
     let pts = |rows: &[ConvergenceRow]| rows.iter().map(|r| (r.h, r.error)).collect::<Vec<_>>();
     // The slope-2 reference runs a factor 2 below the S errors, so that it overlays neither.
@@ -852,8 +973,6 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     );
     let e_lo = 0.5 * conv_s.last().map_or(1.0, |r| r.error);
     let slope2 = vec![(h_hi, e_lo * (h_hi / h_lo).powi(2)), (h_lo, e_lo)];
-    let rate = |rows: &[ConvergenceRow]| rows.last().and_then(|r| r.rate).unwrap_or(f64::NAN);
-    let (rate_p, rate_s) = (rate(&conv_p), rate(&conv_s));
     let fig_conv = Figure::new("FEM convergence on refinement: standing plane waves in a periodic box (P1, lumped mass, leapfrog)")
         .panel(
             LinePlot::new(
@@ -881,7 +1000,45 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             );
         }
     }
+    (
+        NamedFigure {
+            name: "fem_convergence".into(),
+            figure: fig_conv,
+            width: 1000,
+            height: 750,
+        },
+        Table {
+            name: "fem_convergence".into(),
+            csv: csv_conv,
+        },
+    )
+}
 
+/// An observed order as the report prints it ("—" for the coarsest level).
+fn order_text(o: Option<f64>) -> String {
+    o.map_or_else(|| "—".to_string(), |v| f(v, 2))
+}
+
+/// The observed orders of the refinement study, level by level after the coarsest: against the
+/// frozen-rotation FEM and against the Eqs. 66–67 FEM.
+fn refinement_orders(refine: &[RefinementRow]) -> (Vec<String>, Vec<String>) {
+    let orders = |g: fn(&RefinementRow) -> Option<f64>| {
+        refine.iter().skip(1).map(|r| order_text(g(r))).collect()
+    };
+    (orders(|r| r.order_frozen), orders(|r| r.order_relaxed))
+}
+
+/// The refinement study: figure, its table and the finest level's traces.
+fn refinement_figure(c: &FemComputation) -> Result<(NamedFigure, Table, Table), ReproduceError> {
+    let r = RECEIVER_MM;
+    let case = c.case;
+    let finest = &c.finest;
+    let refine = &c.refine;
+    let t_on = c.t_on;
+    let t_end = c.t_end;
+    let cp = c.cp;
+    let cr_relaxed = c.cr_relaxed;
+    let cr_frozen = c.cr_frozen;
     // The refinement study: figure and tables.
     let ref_pts =
         |g: fn(&RefinementRow) -> f64| refine.iter().map(|r| (r.d, g(r))).collect::<Vec<_>>();
@@ -892,17 +1049,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     // A slope-1 reference a factor 2 below the finest frozen difference.
     let e1 = 0.5 * refine.last().map_or(1.0, |r| r.frozen_all);
     let slope1 = vec![(d_hi, e1 * d_hi / d_lo), (d_lo, e1)];
-    let order_text = |o: Option<f64>| o.map_or_else(|| "—".to_string(), |v| f(v, 2));
-    let orders_frozen: Vec<String> = refine
-        .iter()
-        .skip(1)
-        .map(|r| order_text(r.order_frozen))
-        .collect();
-    let orders_relaxed: Vec<String> = refine
-        .iter()
-        .skip(1)
-        .map(|r| order_text(r.order_relaxed))
-        .collect();
+    let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     let panel_ref = LinePlot::new(
         format!(
             "(a) ‖LSM − FEM‖/‖FEM‖ at 10 mm, ζ = 0; orders before reflections: frozen FEM {}, Eqs. 66-67 FEM {}",
@@ -952,7 +1099,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         "d_mm,kd_s,l2_frozen_p_window,l2_frozen_before_reflection,l2_relaxed_p_window,l2_relaxed_before_reflection,\
          delay_relaxed_fem_us,order_frozen,order_relaxed\n",
     );
-    for r in &refine {
+    for r in refine.iter() {
         let o = |v: Option<f64>| v.map(|x| format!("{x:?}")).unwrap_or_default();
         let _ = writeln!(
             csv_ref,
@@ -977,7 +1124,65 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             finest.lsm[k], finest.frozen[k], finest.relaxed[k]
         );
     }
+    Ok((
+        NamedFigure {
+            name: "fem_refinement".into(),
+            figure: fig_ref,
+            width: 1200,
+            height: 1000,
+        },
+        Table {
+            name: "fem_refinement".into(),
+            csv: csv_ref,
+        },
+        Table {
+            name: "fem_refinement_traces".into(),
+            csv: csv_fine,
+        },
+    ))
+}
 
+/// The REPORT.md section of Figs. 13–14.
+fn markdown(c: &FemComputation) -> String {
+    let r = RECEIVER_MM;
+    let lat = &c.classical.lattice;
+    let case = c.case;
+    let relaxed = &c.relaxed;
+    let p = c.p;
+    let frozen_material = c.frozen_material;
+    let finest = &c.finest;
+    let refine = &c.refine;
+    let conv_p = &c.conv_p;
+    let conv_s = &c.conv_s;
+    let cols = &c.cols;
+    let t_on = c.t_on;
+    let t_p_end = c.t_p_end;
+    let t_end = c.t_end;
+    let l2_classical_p = c.l2_classical_p;
+    let l2_classical_all = c.l2_classical_all;
+    let l2_relaxed_p = c.l2_relaxed_p;
+    let l2_relaxed_all = c.l2_relaxed_all;
+    let l2_frozen_p = c.l2_frozen_p;
+    let l2_frozen_all = c.l2_frozen_all;
+    let cp = c.cp;
+    let csr = c.csr;
+    let csf = c.csf;
+    let cr_relaxed = c.cr_relaxed;
+    let cr_frozen = c.cr_frozen;
+    let cr_frozen_navier = c.cr_frozen_navier;
+    let omega = c.omega;
+    let cp_lsm_f = c.cp_lsm_f;
+    let cp_fem_f = c.cp_fem_f;
+    let kd_p = c.kd_p;
+    let dphase = c.dphase;
+    let tol_p = c.tol_p;
+    let onset_fem = c.onset_fem;
+    let onset_classical = c.onset_classical;
+    let tol_onset = c.tol_onset;
+    let delay_r = c.delay_r;
+    let delay_r_theory = c.delay_r_theory;
+    let d0 = c.d0;
+    let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     // Markdown.
     let mut md = String::new();
     let _ = writeln!(
@@ -1133,7 +1338,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         "| d (mm) | k_S d | vs frozen FEM: P window | before reflections | order | vs Eqs. 66–67 FEM: P window | before reflections | order | delay of the Eqs. 66–67 FEM (µs) |\n\
          |---|---|---|---|---|---|---|---|---|"
     );
-    for rr in &refine {
+    for rr in refine.iter() {
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -1186,7 +1391,41 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         }
     }
     md.push('\n');
+    md
+}
 
+/// The report rows of Figs. 13–14.
+fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
+    let case = c.case;
+    let p = c.p;
+    let finest = &c.finest;
+    let refine = &c.refine;
+    let t_p_end = c.t_p_end;
+    let t_end = c.t_end;
+    let l2_classical_p = c.l2_classical_p;
+    let l2_classical_all = c.l2_classical_all;
+    let l2_relaxed_p = c.l2_relaxed_p;
+    let l2_relaxed_all = c.l2_relaxed_all;
+    let l2_frozen_p = c.l2_frozen_p;
+    let l2_frozen_all = c.l2_frozen_all;
+    let cp = c.cp;
+    let csr = c.csr;
+    let csf = c.csf;
+    let cr_relaxed = c.cr_relaxed;
+    let cr_frozen = c.cr_frozen;
+    let cr_frozen_navier = c.cr_frozen_navier;
+    let omega = c.omega;
+    let kd_p = c.kd_p;
+    let dphase = c.dphase;
+    let tol_p = c.tol_p;
+    let onset_fem = c.onset_fem;
+    let onset_classical = c.onset_classical;
+    let tol_onset = c.tol_onset;
+    let delay_r = c.delay_r;
+    let delay_r_theory = c.delay_r_theory;
+    let rate_p = c.rate_p;
+    let rate_s = c.rate_s;
+    let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     let row =
         |id: &str, quantity: &str, paper: &str, ours: f64, unit: &str, cause: String| ReportRow {
             id: id.into(),
@@ -1363,59 +1602,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             "Second order as expected; the rate is from the two finest meshes.".into(),
         ),
     ];
-    let out = StudyOutput {
-        tables: vec![
-            Table {
-                name: "fig13_fem_snapshot".into(),
-                csv: csv13,
-            },
-            Table {
-                name: "fig14_fem_trace".into(),
-                csv: csv14,
-            },
-            Table {
-                name: "fem_convergence".into(),
-                csv: csv_conv,
-            },
-            Table {
-                name: "fem_refinement".into(),
-                csv: csv_ref,
-            },
-            Table {
-                name: "fem_refinement_traces".into(),
-                csv: csv_fine,
-            },
-        ],
-        figures: vec![
-            NamedFigure {
-                name: "fig13_fem_snapshot".into(),
-                figure: fig13,
-                width: 1400,
-                height: 860,
-            },
-            NamedFigure {
-                name: "fig14_fem_trace".into(),
-                figure: fig14,
-                width: 1200,
-                height: 1700,
-            },
-            NamedFigure {
-                name: "fem_convergence".into(),
-                figure: fig_conv,
-                width: 1000,
-                height: 750,
-            },
-            NamedFigure {
-                name: "fem_refinement".into(),
-                figure: fig_ref,
-                width: 1200,
-                height: 1000,
-            },
-        ],
-        rows,
-        markdown: md,
-    };
-    Ok((out, numbers))
+    rows
 }
 
 /// Figs. 13–14: the classical LSM (and the relaxed one) against the P1 FEM on the same nodes,
@@ -1548,19 +1735,6 @@ mod tests {
         let get = |id: &str| out.rows.iter().find(|r| r.id == id).unwrap().ours;
         assert!((get("fig09_ratio_classical") - (3.2f64 / 1.6).sqrt()).abs() < 1e-9);
         assert!((get("fig09_ratio_micropolar") - (3.2f64 / 1.2).sqrt()).abs() < 1e-9);
-    }
-
-    #[test]
-    fn windows_and_metrics_behave() {
-        let t: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
-        let pulse =
-            |t0: f64| -> Vec<f64> { t.iter().map(|x| (-(x - t0).powi(2) / 0.02).exp()).collect() };
-        let (a, b) = (pulse(3.0), pulse(3.237));
-        let d = xcorr_delay(&t, &a, &b, 0.0, 9.99, 1.0).unwrap();
-        assert!((d - 0.237).abs() < 2e-3, "{d}");
-        assert!((normalised_l2(&t, &a, &a, 0.0, 10.0)).abs() < 1e-15);
-        let o = onset_time(&t, &a, 0.5).unwrap();
-        assert!((o - (3.0 - (0.02 * 2f64.ln()).sqrt())).abs() < 2e-3, "{o}");
     }
 
     /// Renders the quick figures to /tmp for looking at (`cargo test -- --ignored`).

@@ -19,6 +19,8 @@ use serde_json::Value;
 
 use super::{NamedFigure, ReportRow, ReproduceError, StudyOutput, Table};
 use crate::dakota::deck::parse_deck;
+use crate::dakota::output::log::{log_excerpt, nl2sol_iterations};
+use crate::dakota::output::tabular::{read_tabular, Tabular};
 use crate::plot::{Axis, Figure, LegendPosition, LinePlot, Marker, Series, PALETTE};
 
 /// Which solver produced a run.
@@ -79,24 +81,6 @@ pub struct HistoryInput {
     pub dakota_absent: Option<String>,
 }
 
-/// A parsed tabular file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Tabular {
-    /// Column names of the variables.
-    pub variables: Vec<String>,
-    /// Column names of the responses.
-    pub responses: Vec<String>,
-    /// Per row: eval id, variables, responses.
-    pub rows: Vec<(usize, Vec<f64>, Vec<f64>)>,
-}
-
-impl Tabular {
-    /// ½‖r‖² of row `i`.
-    pub fn half_norm_sq(&self, i: usize) -> f64 {
-        0.5 * self.rows[i].2.iter().map(|r| r * r).sum::<f64>()
-    }
-}
-
 fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
     ReproduceError::Input {
         file: file.to_string(),
@@ -105,146 +89,9 @@ fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
     }
 }
 
-/// Parse Dakota's annotated tabular format; `n_vars` variables follow the id columns.
+/// Parse Dakota's annotated tabular format ([`read_tabular`]); errors name the file `name`.
 pub fn parse_tabular(name: &str, text: &str, n_vars: usize) -> Result<Tabular, ReproduceError> {
-    let mut lines = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty());
-    let (_, header) = lines
-        .next()
-        .ok_or_else(|| bad(name, 1, "empty tabular file (no header line)"))?;
-    let header = header.trim();
-    if !header.starts_with('%') {
-        return Err(bad(
-            name,
-            1,
-            "no header: expected Dakota's annotated format starting with `%eval_id`",
-        ));
-    }
-    let cols: Vec<&str> = header.trim_start_matches('%').split_whitespace().collect();
-    let mut skip = 0;
-    if cols.first() == Some(&"eval_id") {
-        skip += 1;
-    } else {
-        return Err(bad(
-            name,
-            1,
-            "the first column must be `eval_id` (annotated format)",
-        ));
-    }
-    if cols.get(1) == Some(&"interface") {
-        skip += 1;
-    }
-    if cols.len() < skip + n_vars {
-        return Err(bad(
-            name,
-            1,
-            format!(
-                "{} columns after the id columns, expected at least the deck's {n_vars} variables",
-                cols.len() - skip
-            ),
-        ));
-    }
-    let variables: Vec<String> = cols[skip..skip + n_vars]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let responses: Vec<String> = cols[skip + n_vars..]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
-    let mut rows = Vec::new();
-    for (i, l) in lines {
-        let toks: Vec<&str> = l.split_whitespace().collect();
-        if toks.len() != cols.len() {
-            return Err(bad(
-                name,
-                i + 1,
-                format!("{} columns, the header has {}", toks.len(), cols.len()),
-            ));
-        }
-        let id: usize = toks[0].parse().map_err(|_| {
-            bad(
-                name,
-                i + 1,
-                format!("eval_id `{}` is not an integer", toks[0]),
-            )
-        })?;
-        let mut vals = Vec::with_capacity(toks.len() - skip);
-        for t in &toks[skip..] {
-            vals.push(
-                t.parse::<f64>()
-                    .map_err(|_| bad(name, i + 1, format!("`{t}` is not a number")))?,
-            );
-        }
-        let resp = vals.split_off(n_vars);
-        rows.push((id, vals, resp));
-    }
-    if rows.is_empty() {
-        return Err(bad(name, 2, "no evaluations after the header"));
-    }
-    Ok(Tabular {
-        variables,
-        responses,
-        rows,
-    })
-}
-
-/// NL2SOL's iteration table in a Dakota log: (IT, NF, F = ½‖r‖²) per line.
-pub fn nl2sol_iterations(log: &str) -> Vec<(usize, usize, f64)> {
-    let mut out = Vec::new();
-    let mut in_table = false;
-    for l in log.lines() {
-        let t: Vec<&str> = l.split_whitespace().collect();
-        if t.first() == Some(&"IT") && t.get(1) == Some(&"NF") {
-            in_table = true;
-            continue;
-        }
-        if !in_table || t.len() < 3 {
-            continue;
-        }
-        if let (Ok(it), Ok(nf), Ok(f)) = (
-            t[0].parse::<usize>(),
-            t[1].parse::<usize>(),
-            t[2].parse::<f64>(),
-        ) {
-            out.push((it, nf, f));
-        }
-    }
-    out
-}
-
-/// The final blocks of a run log: the `*****` termination banner and the lines from
-/// `<<<<< Function evaluation summary` (or the first `<<<<< Best parameters`) to the
-/// confidence intervals.
-pub fn log_excerpt(log: &str) -> Option<String> {
-    let lines: Vec<&str> = log.lines().collect();
-    let start = lines
-        .iter()
-        .rposition(|l| l.starts_with("<<<<< Function evaluation summary"))
-        .or_else(|| {
-            lines
-                .iter()
-                .position(|l| l.starts_with("<<<<< Best parameters"))
-        })?;
-    let mut out = String::new();
-    if let Some(b) = lines[..start]
-        .iter()
-        .rev()
-        .find(|l| l.trim_start().starts_with("*****"))
-    {
-        out.push_str(b.trim());
-        out.push('\n');
-    }
-    for l in &lines[start..] {
-        if l.starts_with("<<<<< Iterator") || l.starts_with("<<<<< Environment") {
-            break;
-        }
-        out.push_str(l);
-        out.push('\n');
-    }
-    Some(out.trim_end().to_string() + "\n")
+    read_tabular(text, n_vars).map_err(|e| bad(name, e.line, e.message))
 }
 
 /// What a summary JSON says.
@@ -562,25 +409,5 @@ mod tests {
             e.contains("y.dat") && e.contains("line 3") && e.contains("abc"),
             "{e}"
         );
-    }
-
-    #[test]
-    fn nl2sol_table_and_excerpt() {
-        let log =
-            "   IT   NF     F       RELDF    PRELDF   RELDX   MODEL  STPPAR  D*STEP  NPRELDF\n\
-    0    1  0.00360\n\
-    1    2  0.00300   1.7e-01  1.8e-01  1.e-01    G    0.0     1.e-01  1.8e-01\n\
-blocking fork: x\n\
-***** FALSE CONVERGENCE *****\n\
-<<<<< Function evaluation summary: 55 total (52 new, 3 duplicate)\n\
-<<<<< Best parameters          =\n\
-                      1.1e-01 zeta\n\
-<<<<< Best evaluation ID: 47\n\
-<<<<< Iterator nl2sol completed.\n";
-        let it = nl2sol_iterations(log);
-        assert_eq!(it, vec![(0, 1, 0.0036), (1, 2, 0.003)]);
-        let ex = log_excerpt(log).unwrap();
-        assert!(ex.starts_with("***** FALSE CONVERGENCE *****\n<<<<< Function evaluation summary"));
-        assert!(ex.contains("Best evaluation ID: 47") && !ex.contains("Iterator"));
     }
 }

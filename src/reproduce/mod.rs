@@ -4,18 +4,29 @@
 //! Dakota decks and assembles the report.
 //!
 //! Each study lives in its own file:
-//! - [`paper`]: Figs. 1, 4–8, 10 and 11 (theory curves, sources, the ζ, ξ, d and I sweeps);
+//! - [`table2`]: Table 2's inputs against copper and the lattice they define;
+//! - [`fig01_mcst`], [`fig04_05_sources`], [`fig06_damping`], [`fig07_ratio_xi`],
+//!   [`fig08_spacing`], [`fig10_poisson`], [`fig11_inertia`]: Figs. 1, 4–8, 10 and 11 (theory
+//!   curves, sources, the ζ, ξ, d and I sweeps), on the models of [`common`];
 //! - [`fem_check`]: Fig. 9 (snapshots, classical against micro-polar) and Figs. 13–14 (LSM
 //!   against the P1 FEM on the same nodes, and the FEM's convergence);
 //! - [`dispersion_fig`]: Fig. 15 (ω against k, Bloch curves, the Eq. 32 fit);
 //! - [`history`]: the calibration history (the analogue of Fig. 12) from Dakota tabular data;
 //! - [`report`]: the comparison table and `REPORT.md` text.
 
+pub mod common;
 pub mod dispersion_fig;
 pub mod fem_check;
+pub mod fig01_mcst;
+pub mod fig04_05_sources;
+pub mod fig06_damping;
+pub mod fig07_ratio_xi;
+pub mod fig08_spacing;
+pub mod fig10_poisson;
+pub mod fig11_inertia;
 pub mod history;
-pub mod paper;
 pub mod report;
+pub mod table2;
 
 use thiserror::Error;
 
@@ -116,32 +127,32 @@ pub fn studies() -> Vec<Study> {
         Study {
             name: "table2",
             title: "Table 2: the identified inputs and the lattice they define",
-            run: paper::table2,
+            run: table2::study,
         },
         Study {
             name: "fig01",
             title: "Fig. 1: modified couple stress theory, phase and group velocity",
-            run: paper::fig01,
+            run: fig01_mcst::study,
         },
         Study {
             name: "fig04_05",
             title: "Figs. 4 and 5: cosine and Ricker sources",
-            run: paper::fig04_05,
+            run: fig04_05_sources::study,
         },
         Study {
             name: "fig06",
             title: "Fig. 6: numerical damping",
-            run: paper::fig06,
+            run: fig06_damping::study,
         },
         Study {
             name: "fig07",
             title: "Fig. 7: velocity ratio against stiffness ratio",
-            run: paper::fig07,
+            run: fig07_ratio_xi::study,
         },
         Study {
             name: "fig08",
             title: "Fig. 8: lattice spacing",
-            run: paper::fig08,
+            run: fig08_spacing::study,
         },
         Study {
             name: "fig09",
@@ -152,12 +163,12 @@ pub fn studies() -> Vec<Study> {
             name: "fig10",
             title:
                 "Fig. 10 and Sec. 3.5: velocity ratio and Poisson's ratio with and without rotation",
-            run: paper::fig10,
+            run: fig10_poisson::study,
         },
         Study {
             name: "fig11",
             title: "Fig. 11: velocities against micro-inertia",
-            run: paper::fig11,
+            run: fig11_inertia::study,
         },
         Study {
             name: "fig13_14",

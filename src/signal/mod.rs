@@ -13,11 +13,14 @@
 //! - [`pick`]: P first break (threshold crossing, Maeda AIC), S onset on the
 //!   transverse component after polarisation rotation, R (Rayleigh) peak.
 //!   Outcomes ("no arrival", "out of window") are [`pick::PickStatus`] data, not errors.
-//! - [`xcorr`]: cross-correlation delay with parabolic sub-sample refinement.
+//! - [`xcorr`]: cross-correlation delay with parabolic sub-sample refinement (of whole traces,
+//!   or of one trace's window against another).
+//! - [`compare`]: two traces at the same times: normalised L2 difference over a window, onset.
 //! - [`regress`]: arrival time against offset → velocity, per-offset t_S/t_P ratios, Poisson's ratio.
 //! - [`phase`]: phase velocity between two receivers at one frequency.
 //! - [`dispersion`]: fit of ω² = k²c₀²(1 + l²k²) (paper Eq. 32).
 
+pub mod compare;
 pub mod dispersion;
 pub mod phase;
 pub mod pick;

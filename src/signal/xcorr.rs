@@ -89,6 +89,38 @@ pub fn cross_correlation_shift(
     let max_lag = ((params.max_lag_us / dt).floor() as i64)
         .min(na + nb - 2)
         .max(1);
+    let peak = best_lag(a, b, -max_lag, max_lag);
+    let coefficient = peak.value / (ea * eb).sqrt();
+    let Some(delta) = peak.delta else {
+        return Ok(XcorrShift {
+            status: XcorrStatus::AtLagLimit,
+            shift_us: None,
+            coefficient,
+        });
+    };
+    let best_tau = peak.lag;
+    let shift = (best_tau as f64 + delta) * dt + (other.t0_us() - reference.t0_us());
+    Ok(XcorrShift {
+        status: XcorrStatus::Found,
+        shift_us: Some(shift),
+        coefficient,
+    })
+}
+
+/// The best integer lag of a correlation scan.
+struct Peak {
+    /// τ of the largest R(τ) (the first of equal maxima).
+    lag: i64,
+    /// R at that lag.
+    value: f64,
+    /// Vertex offset δ of the parabola through R(τ−1), R(τ), R(τ+1), in [−½, ½]; `None` when
+    /// τ is an end of the range searched.
+    delta: Option<f64>,
+}
+
+/// R(τ) = Σ_n a\[n\]·b\[n + τ\] over the overlapping samples, scanned for τ in `lo..=hi`.
+fn best_lag(a: &[f64], b: &[f64], lo: i64, hi: i64) -> Peak {
+    let (na, nb) = (a.len() as i64, b.len() as i64);
     let corr = |tau: i64| -> f64 {
         let start = 0.max(-tau);
         let end = na.min(nb - tau);
@@ -98,36 +130,48 @@ pub fn cross_correlation_shift(
         }
         s
     };
-    let mut best_tau = -max_lag;
-    let mut best = corr(-max_lag);
-    for tau in -max_lag + 1..=max_lag {
+    let mut lag = lo;
+    let mut value = corr(lo);
+    for tau in lo + 1..=hi {
         let r = corr(tau);
-        if r > best {
-            best = r;
-            best_tau = tau;
+        if r > value {
+            value = r;
+            lag = tau;
         }
     }
-    let coefficient = best / (ea * eb).sqrt();
-    if best_tau.abs() == max_lag {
-        return Ok(XcorrShift {
-            status: XcorrStatus::AtLagLimit,
-            shift_us: None,
-            coefficient,
-        });
-    }
-    let (r0, r2) = (corr(best_tau - 1), corr(best_tau + 1));
-    let den = r0 - 2.0 * best + r2;
-    let delta = if den < 0.0 {
-        (0.5 * (r0 - r2) / den).clamp(-0.5, 0.5)
-    } else {
-        0.0
-    };
-    let shift = (best_tau as f64 + delta) * dt + (other.t0_us() - reference.t0_us());
-    Ok(XcorrShift {
-        status: XcorrStatus::Found,
-        shift_us: Some(shift),
-        coefficient,
-    })
+    let delta = (lag != lo && lag != hi).then(|| {
+        let (r0, r2) = (corr(lag - 1), corr(lag + 1));
+        let den = r0 - 2.0 * value + r2;
+        if den < 0.0 {
+            (0.5 * (r0 - r2) / den).clamp(-0.5, 0.5)
+        } else {
+            0.0
+        }
+    });
+    Peak { lag, value, delta }
+}
+
+/// Delay D (µs) that maximises Σ a(t)·b(t + D) over the samples of `a` with t in [t0, t1]
+/// (`b` is not windowed), |D| ≤ `max_lag` rounded to whole samples, refined by the parabola's
+/// vertex: b(t) ≈ a(t − D). Both traces are sampled at `times` (uniform, first interval used);
+/// `None` when the best lag is ±`max_lag` or there are fewer than two samples.
+pub fn windowed_delay(
+    times: &[f64],
+    a: &[f64],
+    b: &[f64],
+    t0: f64,
+    t1: f64,
+    max_lag: f64,
+) -> Option<f64> {
+    let dt = times.get(1)? - times.first()?;
+    let lags = (max_lag / dt).round() as i64;
+    let first = times.iter().position(|&t| t >= t0 && t <= t1).unwrap_or(0);
+    let count = times.iter().filter(|&&t| t >= t0 && t <= t1).count();
+    let window = a.get(first..first + count).unwrap_or(&[]);
+    // R is scanned at the lags of `window` against the whole of `b`: τ = first + lag.
+    let offset = first as i64;
+    let peak = best_lag(window, b, offset - lags, offset + lags);
+    Some(((peak.lag - offset) as f64 + peak.delta?) * dt)
 }
 
 /// Delays between neighbouring traces: entry i is the delay of `traces[i + 1]`
@@ -148,6 +192,48 @@ pub fn neighbour_delays(
 mod tests {
     use super::*;
     use crate::signal::testutil::{ricker, sample};
+
+    /// One trace's window against the whole other: the whole-trace shift to the bit when the
+    /// window is the whole trace; a larger pulse pair outside the window does not count.
+    #[test]
+    fn windowed_delay_correlates_the_window_only() {
+        let dt = 0.01;
+        let sigma = 8.0 * dt;
+        let pulse = |t: f64, c: f64| (-0.5 * ((t - c) / sigma).powi(2)).exp();
+        let times: Vec<f64> = (0..800).map(|n| n as f64 * dt).collect();
+        let a: Vec<f64> = times.iter().map(|&t| pulse(t, 2.0)).collect();
+        let b: Vec<f64> = times.iter().map(|&t| pulse(t, 2.3137)).collect();
+        let params = XcorrParams { max_lag_us: 1.0 };
+        let whole = cross_correlation_shift(
+            Trace::new(&a, dt, 0.0).unwrap(),
+            Trace::new(&b, dt, 0.0).unwrap(),
+            &params,
+        )
+        .unwrap();
+        let windowed = windowed_delay(&times, &a, &b, 0.0, 7.99, 1.0).unwrap();
+        assert_eq!(whole.shift_us.map(f64::to_bits), Some(windowed.to_bits()));
+        assert!((windowed - 0.3137).abs() < 1e-3, "{windowed}");
+
+        let a2: Vec<f64> = times
+            .iter()
+            .map(|&t| pulse(t, 2.0) + 3.0 * pulse(t, 6.0))
+            .collect();
+        let b2: Vec<f64> = times
+            .iter()
+            .map(|&t| pulse(t, 2.3137) + 3.0 * pulse(t, 5.8))
+            .collect();
+        let whole = cross_correlation_shift(
+            Trace::new(&a2, dt, 0.0).unwrap(),
+            Trace::new(&b2, dt, 0.0).unwrap(),
+            &params,
+        )
+        .unwrap();
+        assert!((whole.shift_us.unwrap() + 0.2).abs() < 1e-2, "{whole:?}");
+        let windowed = windowed_delay(&times, &a2, &b2, 0.0, 4.0, 1.0).unwrap();
+        assert!((windowed - 0.3137).abs() < 1e-3, "{windowed}");
+        // The best lag at the end of the range: no delay.
+        assert_eq!(windowed_delay(&times, &a, &b, 0.0, 7.99, 0.2), None);
+    }
 
     #[test]
     fn recovers_fractional_shifts_to_1e_3_samples() {

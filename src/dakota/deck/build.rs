@@ -6,6 +6,7 @@ use std::collections::BTreeMap;
 use super::error::{DeckError, DeckErrorKind, DeckWarning};
 use super::grammar::{Block, Node, Value};
 use super::types::*;
+use crate::dakota::format::{ParamsFormat, ResultsFormat};
 
 /// Upper limit on `continuous_design` and `calibration_terms` counts, so
 /// that a typo such as `continuous_design 1e12` fails cleanly instead of
@@ -1075,9 +1076,9 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
     let parameters_format = match s.get("parameters_format") {
         None => {
             if legacy_aprepro.is_some() {
-                ParametersFormat::Aprepro
+                ParamsFormat::Aprepro
             } else {
-                ParametersFormat::Standard
+                ParamsFormat::Standard
             }
         }
         Some(pf) => {
@@ -1090,12 +1091,12 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
                 )
             })?;
             let fmt = match f.spec.name {
-                "aprepro" => ParametersFormat::Aprepro,
-                "json" => ParametersFormat::Json,
-                _ => ParametersFormat::Standard,
+                "aprepro" => ParamsFormat::Aprepro,
+                "json" => ParamsFormat::Json,
+                _ => ParamsFormat::Standard,
             };
             if let Some(l) = legacy_aprepro {
-                if fmt != ParametersFormat::Aprepro {
+                if fmt != ParamsFormat::Aprepro {
                     return Err(err(
                         DeckErrorKind::Conflict,
                         l,
@@ -1111,9 +1112,8 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
     };
     let legacy_labeled = s.get("labeled");
     let results_format = match s.get("results_format") {
-        None => ResultsFormat::Standard {
-            labeled: legacy_labeled.is_some(),
-        },
+        None if legacy_labeled.is_some() => ResultsFormat::StandardLabeled,
+        None => ResultsFormat::Standard,
         Some(rf) => {
             let c = Scope::of(&rf.children);
             let f = c.one_of(&["standard", "json"])?.ok_or_else(|| {
@@ -1132,10 +1132,10 @@ fn build_interface(b: &Block, n_terms: usize, warnings: &mut Vec<DeckWarning>) -
                     ));
                 }
                 ResultsFormat::Json
+            } else if Scope::of(&f.children).has("labeled") || legacy_labeled.is_some() {
+                ResultsFormat::StandardLabeled
             } else {
-                ResultsFormat::Standard {
-                    labeled: Scope::of(&f.children).has("labeled") || legacy_labeled.is_some(),
-                }
+                ResultsFormat::Standard
             }
         }
     };

@@ -421,7 +421,7 @@ fn full_interface_every_option_and_pointers() {
             results_file: Some("results.json".into()),
             file_tag: true,
             file_save: true,
-            parameters_format: ParametersFormat::Json,
+            parameters_format: ParamsFormat::Json,
             results_format: ResultsFormat::Json,
             work_directory: Some(WorkDirectory {
                 named: Some("wd".into()),
@@ -486,8 +486,8 @@ fn defaults_are_dakotas() {
     assert_eq!(m.covariance, 0);
     let i = &d.interface;
     assert_eq!(i.parameters_file, None);
-    assert_eq!(i.parameters_format, ParametersFormat::Standard);
-    assert_eq!(i.results_format, ResultsFormat::Standard { labeled: false });
+    assert_eq!(i.parameters_format, ParamsFormat::Standard);
+    assert_eq!(i.results_format, ResultsFormat::Standard);
     assert_eq!(i.failure_capture, FailureCapture::Abort);
     assert_eq!(i.concurrency, Concurrency::Synchronous);
     assert_eq!(i.work_directory, None);
@@ -516,11 +516,8 @@ fn syntax_edge_cases_deck() {
         d.interface.analysis_drivers,
         vec!["driver --flag 'a b' # not a comment"]
     );
-    assert_eq!(d.interface.parameters_format, ParametersFormat::Aprepro);
-    assert_eq!(
-        d.interface.results_format,
-        ResultsFormat::Standard { labeled: true }
-    );
+    assert_eq!(d.interface.parameters_format, ParamsFormat::Aprepro);
+    assert_eq!(d.interface.results_format, ResultsFormat::StandardLabeled);
     assert_eq!(
         d.interface.concurrency,
         Concurrency::Batch { size: Some(3) }
@@ -558,11 +555,8 @@ fn method_unknowns_are_warnings_with_lines() {
     // The values after unknown keywords were skipped, not misread.
     assert_eq!(d.method.convergence_tolerance, None);
     assert!(d.interface.effective_file_tag() && !d.interface.file_tag);
-    assert_eq!(d.interface.parameters_format, ParametersFormat::Aprepro);
-    assert_eq!(
-        d.interface.results_format,
-        ResultsFormat::Standard { labeled: true }
-    );
+    assert_eq!(d.interface.parameters_format, ParamsFormat::Aprepro);
+    assert_eq!(d.interface.results_format, ResultsFormat::StandardLabeled);
 }
 
 #[test]
@@ -1393,13 +1387,13 @@ proptest! {
         prop_assert_eq!(&d.interface.analysis_drivers, &vec!["drv --x 'a b'".to_string()]);
         prop_assert_eq!(
             d.interface.parameters_format,
-            [ParametersFormat::Standard, ParametersFormat::Aprepro, ParametersFormat::Json][pformat]
+            [ParamsFormat::Standard, ParamsFormat::Aprepro, ParamsFormat::Json][pformat]
         );
         prop_assert_eq!(
             d.interface.results_format,
             [
-                ResultsFormat::Standard { labeled: false },
-                ResultsFormat::Standard { labeled: true },
+                ResultsFormat::Standard,
+                ResultsFormat::StandardLabeled,
                 ResultsFormat::Json
             ][rformat]
         );

@@ -3,6 +3,7 @@
 //! dimensionless unless stated otherwise.
 
 use super::error::DeckWarning;
+use crate::dakota::format::{ParamsFormat, ResultsFormat};
 
 /// A validated Dakota deck for NL2SOL calibration.
 #[derive(Debug, Clone, PartialEq)]
@@ -392,36 +393,6 @@ impl ContinuousDesign {
     }
 }
 
-/// `parameters_format`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum ParametersFormat {
-    /// Dakota's standard format (default).
-    #[default]
-    Standard,
-    /// APREPRO format (`parameters_format aprepro` or legacy `aprepro`/`dprepro`).
-    Aprepro,
-    /// JSON format.
-    Json,
-}
-
-/// `results_format`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum ResultsFormat {
-    /// Standard results file; `labeled` requires labels in order.
-    Standard {
-        /// `labeled` (or legacy `labeled` keyword).
-        labeled: bool,
-    },
-    /// JSON results.
-    Json,
-}
-
-impl Default for ResultsFormat {
-    fn default() -> Self {
-        ResultsFormat::Standard { labeled: false }
-    }
-}
-
 /// `work_directory` settings.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct WorkDirectory {
@@ -506,7 +477,7 @@ pub struct Interface {
     /// `file_save`.
     pub file_save: bool,
     /// Parameters file format.
-    pub parameters_format: ParametersFormat,
+    pub parameters_format: ParamsFormat,
     /// Results file format.
     pub results_format: ResultsFormat,
     /// `work_directory`.

@@ -1,9 +1,70 @@
-//! Reading the final blocks of a real Dakota 6.24 run (its standard output) into a
-//! [`Summary`], so that `--json` gives the same data whichever solver ran. The blocks are
-//! those shown in [`output`](super::output); NL2SOL's banner (`***** … *****`) gives the
-//! termination.
+//! The final blocks of Dakota 6.24's standard output: written by the built-in solver in Dakota's
+//! layout (module docs of [`super`]) and read back from a real Dakota run: the final blocks
+//! into a [`Summary`] (so that `--json` gives the same data whichever solver ran; NL2SOL's
+//! banner `***** … *****` gives the termination), NL2SOL's iteration table and an excerpt.
 
-use super::output::{Counts, Interval, Named, Summary};
+use super::{c_sci, Counts, Interval, Named, Summary};
+
+fn value_line(v: f64, prec: usize) -> String {
+    format!("{}{:>w$}", " ".repeat(21), c_sci(v, prec), w = prec + 7)
+}
+
+/// The final blocks as Dakota prints them (module docs). `prec` is the write precision.
+pub fn dakota_blocks(s: &Summary, prec: usize) -> String {
+    let mut o = String::new();
+    let w = prec + 7;
+    o.push_str(&format!(
+        "<<<<< Function evaluation summary: {} total ({} new, {} duplicate)\n",
+        s.evaluations.total, s.evaluations.new, s.evaluations.duplicate
+    ));
+    o.push_str("<<<<< Best parameters          =\n");
+    for p in &s.best_parameters {
+        o.push_str(&format!("{} {}\n", value_line(p.value, prec), p.descriptor));
+    }
+    if let Some(m) = &s.best_model_responses {
+        o.push_str(if m.len() == 1 {
+            "Original (as-posed) response:\n<<<<< Best model response =\n"
+        } else {
+            "Original (as-posed) response:\n<<<<< Best model responses =\n"
+        });
+        for v in m {
+            o.push_str(&value_line(*v, prec));
+            o.push('\n');
+        }
+    }
+    // Dakota's own spelling: singular (two spaces) for a single term.
+    o.push_str(if s.best_residual_terms.len() == 1 {
+        "<<<<< Best residual term  =\n"
+    } else {
+        "<<<<< Best residual terms =\n"
+    });
+    for v in &s.best_residual_terms {
+        o.push_str(&value_line(*v, prec));
+        o.push('\n');
+    }
+    o.push_str(&format!(
+        "<<<<< Best residual norm = {:>w$}; 0.5 * norm^2 = {:>w$}\n",
+        c_sci(s.best_residual_norm, prec),
+        c_sci(s.half_norm_squared, prec)
+    ));
+    match s.best_evaluation_id {
+        Some(id) => o.push_str(&format!("<<<<< Best evaluation ID: {id}\n")),
+        None => o.push_str("<<<<< Best evaluation ID not available\n"),
+    }
+    o.push_str("\nConfidence Intervals on Calibrated Parameters:\n");
+    for ci in &s.confidence_intervals {
+        o.push_str(&format!(
+            "{:>14}: [ {}, {} ]\n",
+            ci.descriptor,
+            c_sci(ci.lower, prec),
+            c_sci(ci.upper, prec)
+        ));
+    }
+    if let Some(why) = &s.confidence_intervals_unavailable {
+        o.push_str(&format!("  (not available: {why})\n"));
+    }
+    o
+}
 
 fn numbers_block<'a>(lines: &mut impl Iterator<Item = &'a str>) -> Vec<(f64, Option<String>)> {
     let mut out = Vec::new();
@@ -138,6 +199,62 @@ pub fn parse_dakota_output(text: &str) -> Option<Summary> {
     })
 }
 
+/// NL2SOL's iteration table in a Dakota log: (IT, NF, F = ½‖r‖²) per line.
+pub fn nl2sol_iterations(log: &str) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    let mut in_table = false;
+    for l in log.lines() {
+        let t: Vec<&str> = l.split_whitespace().collect();
+        if t.first() == Some(&"IT") && t.get(1) == Some(&"NF") {
+            in_table = true;
+            continue;
+        }
+        if !in_table || t.len() < 3 {
+            continue;
+        }
+        if let (Ok(it), Ok(nf), Ok(f)) = (
+            t[0].parse::<usize>(),
+            t[1].parse::<usize>(),
+            t[2].parse::<f64>(),
+        ) {
+            out.push((it, nf, f));
+        }
+    }
+    out
+}
+
+/// The final blocks of a run log: the `*****` termination banner and the lines from
+/// `<<<<< Function evaluation summary` (or the first `<<<<< Best parameters`) to the
+/// confidence intervals.
+pub fn log_excerpt(log: &str) -> Option<String> {
+    let lines: Vec<&str> = log.lines().collect();
+    let start = lines
+        .iter()
+        .rposition(|l| l.starts_with("<<<<< Function evaluation summary"))
+        .or_else(|| {
+            lines
+                .iter()
+                .position(|l| l.starts_with("<<<<< Best parameters"))
+        })?;
+    let mut out = String::new();
+    if let Some(b) = lines[..start]
+        .iter()
+        .rev()
+        .find(|l| l.trim_start().starts_with("*****"))
+    {
+        out.push_str(b.trim());
+        out.push('\n');
+    }
+    for l in &lines[start..] {
+        if l.starts_with("<<<<< Iterator") || l.starts_with("<<<<< Environment") {
+            break;
+        }
+        out.push_str(l);
+        out.push('\n');
+    }
+    Some(out.trim_end().to_string() + "\n")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -209,5 +326,25 @@ Confidence Intervals on Calibrated Parameters:
         );
         assert!(s.converged);
         assert!(parse_dakota_output("no blocks").is_none());
+    }
+
+    #[test]
+    fn nl2sol_table_and_excerpt() {
+        let log =
+            "   IT   NF     F       RELDF    PRELDF   RELDX   MODEL  STPPAR  D*STEP  NPRELDF\n\
+    0    1  0.00360\n\
+    1    2  0.00300   1.7e-01  1.8e-01  1.e-01    G    0.0     1.e-01  1.8e-01\n\
+blocking fork: x\n\
+***** FALSE CONVERGENCE *****\n\
+<<<<< Function evaluation summary: 55 total (52 new, 3 duplicate)\n\
+<<<<< Best parameters          =\n\
+                      1.1e-01 zeta\n\
+<<<<< Best evaluation ID: 47\n\
+<<<<< Iterator nl2sol completed.\n";
+        let it = nl2sol_iterations(log);
+        assert_eq!(it, vec![(0, 1, 0.0036), (1, 2, 0.003)]);
+        let ex = log_excerpt(log).unwrap();
+        assert!(ex.starts_with("***** FALSE CONVERGENCE *****\n<<<<< Function evaluation summary"));
+        assert!(ex.contains("Best evaluation ID: 47") && !ex.contains("Iterator"));
     }
 }

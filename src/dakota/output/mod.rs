@@ -1,5 +1,9 @@
-//! The end-of-run summary (the same data whichever solver ran), Dakota-style text blocks, the
-//! JSON form, and Dakota's tabular data file. Pure: data in, strings out.
+//! Dakota's own output, in one place: the final blocks of its standard output (the log) and its
+//! tabular data file, written for the built-in solver ([`log::dakota_blocks`],
+//! [`tabular::tabular`]) and read from a real Dakota run ([`log::parse_dakota_output`],
+//! [`log::nl2sol_iterations`], [`log::log_excerpt`], [`tabular::read_tabular`]); and the
+//! end-of-run [`Summary`] both solvers give (its JSON form is `mlsm calibrate --json`). Pure:
+//! text in, text out.
 //!
 //! Layouts copied from Dakota 6.24 output (write precision p = `output_precision`, default 10):
 //! ```text
@@ -26,7 +30,8 @@
 
 use serde::Serialize;
 
-use crate::dakota::deck::TabularFormat;
+pub mod log;
+pub mod tabular;
 
 /// A parameter's name and value.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -161,118 +166,12 @@ pub fn c_g(v: f64, prec: usize) -> String {
     }
 }
 
-fn value_line(v: f64, prec: usize) -> String {
-    format!("{}{:>w$}", " ".repeat(21), c_sci(v, prec), w = prec + 7)
-}
-
-/// The final blocks as Dakota prints them (module docs). `prec` is the write precision.
-pub fn dakota_blocks(s: &Summary, prec: usize) -> String {
-    let mut o = String::new();
-    let w = prec + 7;
-    o.push_str(&format!(
-        "<<<<< Function evaluation summary: {} total ({} new, {} duplicate)\n",
-        s.evaluations.total, s.evaluations.new, s.evaluations.duplicate
-    ));
-    o.push_str("<<<<< Best parameters          =\n");
-    for p in &s.best_parameters {
-        o.push_str(&format!("{} {}\n", value_line(p.value, prec), p.descriptor));
-    }
-    if let Some(m) = &s.best_model_responses {
-        o.push_str(if m.len() == 1 {
-            "Original (as-posed) response:\n<<<<< Best model response =\n"
-        } else {
-            "Original (as-posed) response:\n<<<<< Best model responses =\n"
-        });
-        for v in m {
-            o.push_str(&value_line(*v, prec));
-            o.push('\n');
-        }
-    }
-    // Dakota's own spelling: singular (two spaces) for a single term.
-    o.push_str(if s.best_residual_terms.len() == 1 {
-        "<<<<< Best residual term  =\n"
-    } else {
-        "<<<<< Best residual terms =\n"
-    });
-    for v in &s.best_residual_terms {
-        o.push_str(&value_line(*v, prec));
-        o.push('\n');
-    }
-    o.push_str(&format!(
-        "<<<<< Best residual norm = {:>w$}; 0.5 * norm^2 = {:>w$}\n",
-        c_sci(s.best_residual_norm, prec),
-        c_sci(s.half_norm_squared, prec)
-    ));
-    match s.best_evaluation_id {
-        Some(id) => o.push_str(&format!("<<<<< Best evaluation ID: {id}\n")),
-        None => o.push_str("<<<<< Best evaluation ID not available\n"),
-    }
-    o.push_str("\nConfidence Intervals on Calibrated Parameters:\n");
-    for ci in &s.confidence_intervals {
-        o.push_str(&format!(
-            "{:>14}: [ {}, {} ]\n",
-            ci.descriptor,
-            c_sci(ci.lower, prec),
-            c_sci(ci.upper, prec)
-        ));
-    }
-    if let Some(why) = &s.confidence_intervals_unavailable {
-        o.push_str(&format!("  (not available: {why})\n"));
-    }
-    o
-}
-
-/// One row of the tabular file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct TabularRow {
-    /// Variables.
-    pub x: Vec<f64>,
-    /// Response columns.
-    pub responses: Vec<f64>,
-}
-
-/// The tabular data file (module docs). `interface_id` is the deck's `id_interface`, if any.
-pub fn tabular(
-    format: TabularFormat,
-    interface_id: Option<&str>,
-    var_names: &[String],
-    response_names: &[String],
-    rows: &[TabularRow],
-    prec: usize,
-) -> String {
-    let mut o = String::new();
-    if format.header {
-        if format.eval_id {
-            o.push_str("%eval_id ");
-        } else {
-            o.push('%');
-        }
-        if format.interface_id {
-            o.push_str("interface ");
-        }
-        for n in var_names.iter().chain(response_names) {
-            o.push_str(&format!("{n:<14} "));
-        }
-        o.push('\n');
-    }
-    for (k, r) in rows.iter().enumerate() {
-        if format.eval_id {
-            o.push_str(&format!("{:<8} ", k + 1));
-        }
-        if format.interface_id {
-            o.push_str(&format!("{:<10} ", interface_id.unwrap_or("NO_ID")));
-        }
-        for v in r.x.iter().chain(&r.responses) {
-            o.push_str(&format!("{:<14} ", c_g(*v, prec)));
-        }
-        o.push('\n');
-    }
-    o
-}
-
 #[cfg(test)]
 mod tests {
+    use super::log::dakota_blocks;
+    use super::tabular::{tabular, TabularRow};
     use super::*;
+    use crate::dakota::deck::TabularFormat;
 
     /// Strings as Dakota 6.24 printed them (the `lin.in` run of the module docs).
     #[test]
