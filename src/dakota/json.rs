@@ -2,6 +2,13 @@
 //! serde_json, whose `float_roundtrip` feature reads every number correctly rounded: Dakota's
 //! shortest round-trip doubles come back bit for bit. A repeated key resolves to its last
 //! value; nesting deeper than 128 levels is refused (serde_json's recursion limit).
+//!
+//! serde_json's `preserve_order` is not enabled: no reader here depends on key order (results
+//! are looked up by label, a parameters file's lists are arrays), and it would reorder the keys
+//! of every JSON file mlsm writes from a `serde_json::Value` (`run.json`, `calibrate --json`),
+//! which are sorted today. One literal reads differently from the hand-written reader this
+//! replaced: `-0` is the real −0.0 (serde_json), not the integer 0; Dakota writes integer
+//! variables without a sign on zero.
 
 use serde_json::Value;
 
@@ -76,6 +83,14 @@ mod tests {
             Value::Number(n) => match number(&n) {
                 JsonNumber::Real(x) => assert_eq!(x, 12345678901234567890.0),
                 JsonNumber::Integer(i) => panic!("{i}"),
+            },
+            other => panic!("{other:?}"),
+        }
+        // `-0`: serde_json reads the real −0.0 (the module docs).
+        match parse("-0").unwrap() {
+            Value::Number(n) => match number(&n) {
+                JsonNumber::Real(x) => assert!(x == 0.0 && x.is_sign_negative(), "{x}"),
+                JsonNumber::Integer(i) => panic!("-0 read as the integer {i}"),
             },
             other => panic!("{other:?}"),
         }

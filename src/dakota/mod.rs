@@ -13,10 +13,17 @@
 //!   Dakota's layout ([`write_standard`], [`write_aprepro`], [`write_json`]).
 //! * [`deck`]: the subset of Dakota's input language that NL2SOL calibration
 //!   decks use, for the built-in fallback solver.
-//! * [`results`]: results files written so Dakota accepts them
-//!   ([`write_results`], [`write_fail`], [`write_results_batch`]) and read by
-//!   Dakota 6.24's exact rules ([`read_results`]), reproducing every row of
-//!   `docs/dakota-protocol.md §3.5 that concerns file contents.
+//! * [`format`]: the one [`ParamsFormat`] and [`ResultsFormat`] that the deck, the
+//!   readers and writers, the driver and the fork interface share.
+//! * [`results`]: results files, [`results::write`] so Dakota accepts them
+//!   ([`write_results`], [`write_fail`], [`write_results_batch`]) and
+//!   [`results::read`] by Dakota 6.24's exact rules ([`read_results`]), reproducing
+//!   every row of docs/dakota-protocol.md §3.5 that concerns file contents.
+//! * [`output`]: Dakota's own tabular data file and the final blocks of its log,
+//!   written for the built-in solver and read from a real Dakota run.
+//!
+//! JSON texts are parsed by serde_json with its `float_roundtrip` feature, which
+//! reads Dakota's shortest round-trip doubles back bit for bit.
 //!
 //! Protocol facts the code relies on, with their evidence ids:
 //! * ASV bit 1 value, bit 2 gradient, bit 4 Hessian; write exactly what is

@@ -556,36 +556,15 @@ struct FemComputation {
     p: LatticeParams,
     frozen_material: Material,
     finest: LevelTraces,
-    refine: Vec<RefinementRow>,
-    conv_p: Vec<ConvergenceRow>,
-    conv_s: Vec<ConvergenceRow>,
     cols: Vec<usize>,
-    t_on: f64,
-    t_p_end: f64,
-    t_end: f64,
-    l2_classical_p: f64,
-    l2_classical_all: f64,
-    l2_relaxed_p: f64,
-    l2_relaxed_all: f64,
-    l2_frozen_p: f64,
-    l2_frozen_all: f64,
     cp: f64,
     csr: f64,
     csf: f64,
-    cr_relaxed: f64,
-    cr_frozen: f64,
-    cr_frozen_navier: f64,
     omega: f64,
     cp_lsm_f: f64,
     cp_fem_f: f64,
     kd_p: f64,
     dphase: f64,
-    tol_p: f64,
-    onset_fem: f64,
-    onset_classical: f64,
-    tol_onset: f64,
-    delay_r: f64,
-    delay_r_theory: f64,
     d0: f64,
     rate_p: f64,
     rate_s: f64,
@@ -707,9 +686,9 @@ fn compute(scale: Scale) -> Result<FemComputation, ReproduceError> {
         cr_relaxed,
         cr_frozen,
         cr_frozen_navier,
-        refinement: refine.clone(),
-        conv_p: conv_p.clone(),
-        conv_s: conv_s.clone(),
+        refinement: refine,
+        conv_p,
+        conv_s,
     };
 
     Ok(FemComputation {
@@ -728,36 +707,15 @@ fn compute(scale: Scale) -> Result<FemComputation, ReproduceError> {
         p,
         frozen_material,
         finest,
-        refine,
-        conv_p,
-        conv_s,
         cols,
-        t_on,
-        t_p_end,
-        t_end,
-        l2_classical_p,
-        l2_classical_all,
-        l2_relaxed_p,
-        l2_relaxed_all,
-        l2_frozen_p,
-        l2_frozen_all,
         cp,
         csr,
         csf,
-        cr_relaxed,
-        cr_frozen,
-        cr_frozen_navier,
         omega,
         cp_lsm_f,
         cp_fem_f,
         kd_p,
         dphase,
-        tol_p,
-        onset_fem,
-        onset_classical,
-        tol_onset,
-        delay_r,
-        delay_r_theory,
         d0,
         rate_p,
         rate_s,
@@ -834,28 +792,13 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
     let ur = &c.ur;
     let uf = &c.uf;
     let uz = &c.uz;
-    let t_on = c.t_on;
-    let t_p_end = c.t_p_end;
-    let t_end = c.t_end;
-    let l2_classical_p = c.l2_classical_p;
-    let l2_classical_all = c.l2_classical_all;
-    let l2_relaxed_p = c.l2_relaxed_p;
-    let l2_relaxed_all = c.l2_relaxed_all;
-    let l2_frozen_p = c.l2_frozen_p;
-    let l2_frozen_all = c.l2_frozen_all;
     let cp = c.cp;
-    let csr = c.csr;
-    let csf = c.csf;
-    let cr_relaxed = c.cr_relaxed;
-    let cr_frozen = c.cr_frozen;
-    let onset_fem = c.onset_fem;
-    let onset_classical = c.onset_classical;
     // Fig. 14.
     let marks = |lp: LinePlot, cs: f64, cr: f64| {
-        lp.ref_line(RefLine::vertical(t_on + r / cp).label("P"))
-            .ref_line(RefLine::vertical(t_on + r / cs).label("S"))
-            .ref_line(RefLine::vertical(t_on + r / cr).label("R"))
-            .ref_line(RefLine::vertical(t_end).label("reflections"))
+        lp.ref_line(RefLine::vertical(c.numbers.t_on + r / cp).label("P"))
+            .ref_line(RefLine::vertical(c.numbers.t_on + r / cs).label("S"))
+            .ref_line(RefLine::vertical(c.numbers.t_on + r / cr).label("R"))
+            .ref_line(RefLine::vertical(c.numbers.t_end).label("reflections"))
     };
     let series = |name: &str, u: &[f64]| {
         Series::from_xy(name, &times, &u.iter().map(|v| v * 1e3).collect::<Vec<_>>())
@@ -865,34 +808,34 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
     let xa = Axis::linear("Time (µs)").range(0.0, case.duration);
     let panel_a = marks(
         LinePlot::new(
-            format!("(a) FEM (Eqs. 66-67) against classical LSM (I = 1e8·I⁰): L2 = {} (P window), {} (before reflections)", f(l2_classical_p, 3), f(l2_classical_all, 3)),
+            format!("(a) FEM (Eqs. 66-67) against classical LSM (I = 1e8·I⁰): L2 = {} (P window), {} (before reflections)", f(c.numbers.l2_classical_p, 3), f(c.numbers.l2_classical_all, 3)),
             xa.clone(),
             ya.clone(),
         )
         .series(fem_s.clone())
         .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
-        csf,
-        cr_frozen,
+        c.csf,
+        c.numbers.cr_frozen,
     );
     let panel_b = marks(
         LinePlot::new(
-            format!("(c) FEM against relaxed LSM (Table 2 I): L2 = {} (P window), {} (before reflections)", f(l2_relaxed_p, 3), f(l2_relaxed_all, 3)),
+            format!("(c) FEM against relaxed LSM (Table 2 I): L2 = {} (P window), {} (before reflections)", f(c.numbers.l2_relaxed_p, 3), f(c.numbers.l2_relaxed_all, 3)),
             xa,
             ya,
         )
         .series(fem_s)
         .series(series("LSM, Table 2 I", &ur)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
-        csr,
-        cr_relaxed,
+        c.csr,
+        c.numbers.cr_relaxed,
     );
     let panel_z = marks(
         LinePlot::new(
             format!(
                 "(b) frozen-rotation FEM against classical LSM: L2 = {} (P window), {} (before reflections)",
-                f(l2_frozen_p, 3),
-                f(l2_frozen_all, 3)
+                f(c.numbers.l2_frozen_p, 3),
+                f(c.numbers.l2_frozen_all, 3)
             ),
             Axis::linear("Time (µs)").range(0.0, case.duration),
             Axis::linear("u_y (µm)"),
@@ -900,22 +843,22 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
         .series(series("FEM, frozen rotation", &uz)?)
         .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
-        csf,
-        cr_frozen,
+        c.csf,
+        c.numbers.cr_frozen,
     );
     let zoom = |u: &[f64]| -> Vec<(f64, f64)> {
         times
             .iter()
             .zip(u)
-            .filter(|(t, _)| **t >= t_on + r / cp - 0.4 && **t <= t_p_end)
+            .filter(|(t, _)| **t >= c.numbers.t_on + r / cp - 0.4 && **t <= c.numbers.t_p_end)
             .map(|(t, v)| (*t, v * 1e3))
             .collect()
     };
     let panel_c = LinePlot::new(
         format!(
             "(d) the P window: onsets agree (FEM {} µs, classical LSM {} µs); the surface P amplitude follows c_S",
-            f(onset_fem, 3),
-            f(onset_classical, 3)
+            f(c.numbers.onset_fem, 3),
+            f(c.numbers.onset_classical, 3)
         ),
         Axis::linear("Time (µs)"),
         Axis::linear("u_y (µm)"),
@@ -924,7 +867,7 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
     .series(Series::new("classical LSM", zoom(&uc)).line(LineStyle::Dashed))
     .series(Series::new("LSM, Table 2 I", zoom(&ur)).line(LineStyle::Dotted))
     .series(Series::new("FEM, frozen rotation", zoom(&uz)))
-    .ref_line(RefLine::vertical(t_on + r / cp).label("P"))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / cp).label("P"))
     .legend(LegendPosition::LowerLeft);
     let fig14 = Figure::new(format!(
         "Fig. 14 Vertical displacement at the surface receiver {r} mm from the source: FEM against LSM (d = {} mm)",
@@ -960,10 +903,8 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
 
 /// The FEM's convergence on standing plane waves: figure and table.
 fn convergence_figure(c: &FemComputation) -> (NamedFigure, Table) {
-    let conv_p = &c.conv_p;
-    let conv_s = &c.conv_s;
-    let rate_p = c.rate_p;
-    let rate_s = c.rate_s;
+    let conv_p = &c.numbers.conv_p;
+    let conv_s = &c.numbers.conv_s;
     // Convergence figure and table.
     let pts = |rows: &[ConvergenceRow]| rows.iter().map(|r| (r.h, r.error)).collect::<Vec<_>>();
     // The slope-2 reference runs a factor 2 below the S errors, so that it overlays neither.
@@ -976,7 +917,7 @@ fn convergence_figure(c: &FemComputation) -> (NamedFigure, Table) {
     let fig_conv = Figure::new("FEM convergence on refinement: standing plane waves in a periodic box (P1, lumped mass, leapfrog)")
         .panel(
             LinePlot::new(
-                format!("max nodal error after 2¼ periods; observed rates P {}, S {}", f(rate_p, 3), f(rate_s, 3)),
+                format!("max nodal error after 2¼ periods; observed rates P {}, S {}", f(c.rate_p, 3), f(c.rate_s, 3)),
                 Axis::log10("Mesh spacing h (mm)"),
                 Axis::log10("Error max|u − u_exact|/A"),
             )
@@ -1033,12 +974,8 @@ fn refinement_figure(c: &FemComputation) -> Result<(NamedFigure, Table, Table), 
     let r = RECEIVER_MM;
     let case = c.case;
     let finest = &c.finest;
-    let refine = &c.refine;
-    let t_on = c.t_on;
-    let t_end = c.t_end;
+    let refine = &c.numbers.refinement;
     let cp = c.cp;
-    let cr_relaxed = c.cr_relaxed;
-    let cr_frozen = c.cr_frozen;
     // The refinement study: figure and tables.
     let ref_pts =
         |g: fn(&RefinementRow) -> f64| refine.iter().map(|r| (r.d, g(r))).collect::<Vec<_>>();
@@ -1075,8 +1012,8 @@ fn refinement_figure(c: &FemComputation) -> Result<(NamedFigure, Table, Table), 
         format!(
             "(b) the 10 mm u_y trace at d = {} mm, ζ = 0: c_R = {} km/s (frozen continuum) against {} km/s (Eqs. 66-67)",
             finest.d,
-            f(cr_frozen, 3),
-            f(cr_relaxed, 3)
+            f(c.numbers.cr_frozen, 3),
+            f(c.numbers.cr_relaxed, 3)
         ),
         Axis::linear("Time (µs)").range(0.0, case.refined(finest.d).duration),
         Axis::linear("u_y (µm)"),
@@ -1084,10 +1021,10 @@ fn refinement_figure(c: &FemComputation) -> Result<(NamedFigure, Table, Table), 
     .series(fine_series("classical LSM", &finest.lsm)?)
     .series(fine_series("FEM, frozen rotation", &finest.frozen)?.line(LineStyle::Dashed))
     .series(fine_series("FEM, Eqs. 66-67", &finest.relaxed)?.line(LineStyle::Dotted))
-    .ref_line(RefLine::vertical(t_on + r / cp).label("P"))
-    .ref_line(RefLine::vertical(t_on + r / cr_frozen).label("R frozen"))
-    .ref_line(RefLine::vertical(t_on + r / cr_relaxed).label("R relaxed"))
-    .ref_line(RefLine::vertical(t_end).label("reflections"))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / cp).label("P"))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / c.numbers.cr_frozen).label("R frozen"))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / c.numbers.cr_relaxed).label("R relaxed"))
+    .ref_line(RefLine::vertical(c.numbers.t_end).label("reflections"))
     .legend(LegendPosition::LowerLeft);
     let fig_ref = Figure::new(
         "Figs. 13-14 cross-check on refinement: the classical LSM converges to the FEM of its own (frozen-rotation) continuum",
@@ -1149,38 +1086,12 @@ fn markdown(c: &FemComputation) -> String {
     let case = c.case;
     let relaxed = &c.relaxed;
     let p = c.p;
-    let frozen_material = c.frozen_material;
     let finest = &c.finest;
-    let refine = &c.refine;
-    let conv_p = &c.conv_p;
-    let conv_s = &c.conv_s;
+    let refine = &c.numbers.refinement;
+    let conv_p = &c.numbers.conv_p;
+    let conv_s = &c.numbers.conv_s;
     let cols = &c.cols;
-    let t_on = c.t_on;
-    let t_p_end = c.t_p_end;
-    let t_end = c.t_end;
-    let l2_classical_p = c.l2_classical_p;
-    let l2_classical_all = c.l2_classical_all;
-    let l2_relaxed_p = c.l2_relaxed_p;
-    let l2_relaxed_all = c.l2_relaxed_all;
-    let l2_frozen_p = c.l2_frozen_p;
-    let l2_frozen_all = c.l2_frozen_all;
     let cp = c.cp;
-    let csr = c.csr;
-    let csf = c.csf;
-    let cr_relaxed = c.cr_relaxed;
-    let cr_frozen = c.cr_frozen;
-    let cr_frozen_navier = c.cr_frozen_navier;
-    let omega = c.omega;
-    let cp_lsm_f = c.cp_lsm_f;
-    let cp_fem_f = c.cp_fem_f;
-    let kd_p = c.kd_p;
-    let dphase = c.dphase;
-    let tol_p = c.tol_p;
-    let onset_fem = c.onset_fem;
-    let onset_classical = c.onset_classical;
-    let tol_onset = c.tol_onset;
-    let delay_r = c.delay_r;
-    let delay_r_theory = c.delay_r_theory;
     let d0 = c.d0;
     let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     // Markdown.
@@ -1214,26 +1125,26 @@ fn markdown(c: &FemComputation) -> String {
          differs from plane elasticity with those speeds by the null Lagrangian 2η det ∇u, which changes the \
          free-surface traction (theory::rayleigh_speed_frozen_rotation).\n",
         f(cp, 3),
-        f(csr, 3),
-        f(csf, 3),
-        f(csf / csr, 3),
-        f(frozen_material.eta, 1),
-        f(frozen_material.lambda, 1),
-        f(frozen_material.mu, 1),
-        f(cr_relaxed, 3),
-        f(cr_frozen, 3),
-        f(cr_frozen / csf, 3),
-        f(cr_frozen_navier, 3)
+        f(c.csr, 3),
+        f(c.csf, 3),
+        f(c.csf / c.csr, 3),
+        f(c.frozen_material.eta, 1),
+        f(c.frozen_material.lambda, 1),
+        f(c.frozen_material.mu, 1),
+        f(c.numbers.cr_relaxed, 3),
+        f(c.numbers.cr_frozen, 3),
+        f(c.numbers.cr_frozen / c.csf, 3),
+        f(c.numbers.cr_frozen_navier, 3)
     );
     let _ = writeln!(
         md,
-        "Windows at the {r} mm receiver: onset t_on = t_c − 1/f = {} µs; P window [0, t_on + r/c_S,frozen] = [0, {}] µs \
-         (before the fastest S can arrive); before reflections [0, t_on + (2(R − W) − r)/c_P] = [0, {}] µs, the earliest \
+        "Windows at the {r} mm receiver: onset c.numbers.t_on = t_c − 1/f = {} µs; P window [0, c.numbers.t_on + r/c_S,frozen] = [0, {}] µs \
+         (before the fastest S can arrive); before reflections [0, c.numbers.t_on + (2(R − W) − r)/c_P] = [0, {}] µs, the earliest \
          P that has reached the sponge (R − W = {} mm). Normalised L2 ‖u_LSM − u_FEM‖/‖u_FEM‖ of u_y at the paper's \
          d = {} mm and ζ = 0.06:\n",
-        f(t_on, 2),
-        f(t_p_end, 3),
-        f(t_end, 3),
+        f(c.numbers.t_on, 2),
+        f(c.numbers.t_p_end, 3),
+        f(c.numbers.t_end, 3),
         case.radius - case.sponge,
         case.d
     );
@@ -1245,20 +1156,20 @@ fn markdown(c: &FemComputation) -> String {
         (
             "classical, I = 1e8·I⁰ (frozen)",
             "Eqs. 66–67",
-            l2_classical_p,
-            l2_classical_all,
+            c.numbers.l2_classical_p,
+            c.numbers.l2_classical_all,
         ),
         (
             "classical, I = 1e8·I⁰ (frozen)",
             "frozen rotation",
-            l2_frozen_p,
-            l2_frozen_all,
+            c.numbers.l2_frozen_p,
+            c.numbers.l2_frozen_all,
         ),
         (
             "Table 2 I (relaxed)",
             "Eqs. 66–67",
-            l2_relaxed_p,
-            l2_relaxed_all,
+            c.numbers.l2_relaxed_p,
+            c.numbers.l2_relaxed_all,
         ),
     ] {
         let _ = writeln!(md, "| {lsm} | {fem} | {} | {} |", f(a, 4), f(b, 4));
@@ -1289,33 +1200,33 @@ fn markdown(c: &FemComputation) -> String {
          continuum's c_R/c_S = {}, and the Table 2 rotation softens S further (Ω_r = {} rad/µs at this d). The FEM's \
          surface layer disperses differently. This is a property of the discretisations at kd_S = {}, not an error of \
          either.\n",
-        f(onset_fem, 4),
-        f(onset_classical, 4),
-        f(onset_classical - onset_fem, 4),
-        f(tol_onset, 4),
-        f(cp_lsm_f, 4),
-        f(cp_fem_f, 4),
-        f(l2_classical_p, 3),
-        f(cp / csf, 3),
-        f(poisson_2d(cp / csf), 3),
-        f(cp / csr, 3),
-        f(poisson_2d(cp / csr), 3),
-        f(l2_frozen_p, 3),
-        f(l2_relaxed_p, 3),
-        f(tol_p, 3),
-        f(dphase, 3),
-        f(kd_p, 3),
+        f(c.numbers.onset_fem, 4),
+        f(c.numbers.onset_classical, 4),
+        f(c.numbers.onset_classical - c.numbers.onset_fem, 4),
+        f(c.numbers.tol_onset, 4),
+        f(c.cp_lsm_f, 4),
+        f(c.cp_fem_f, 4),
+        f(c.numbers.l2_classical_p, 3),
+        f(cp / c.csf, 3),
+        f(poisson_2d(cp / c.csf), 3),
+        f(cp / c.csr, 3),
+        f(poisson_2d(cp / c.csr), 3),
+        f(c.numbers.l2_frozen_p, 3),
+        f(c.numbers.l2_relaxed_p, 3),
+        f(c.numbers.tol_p, 3),
+        f(c.dphase, 3),
+        f(c.kd_p, 3),
         finest.d,
-        f(t_p_end, 2),
-        f(t_end, 2),
-        f(delay_r, 3),
-        f(delay_r_theory, 3),
-        f(l2_classical_all, 3),
+        f(c.numbers.t_p_end, 2),
+        f(c.numbers.t_end, 2),
+        f(c.numbers.delay_r, 3),
+        f(c.numbers.delay_r_theory, 3),
+        f(c.numbers.l2_classical_all, 3),
         case.d,
-        f(l2_relaxed_all, 3),
-        f(cr_relaxed / csr, 3),
+        f(c.numbers.l2_relaxed_all, 3),
+        f(c.numbers.cr_relaxed / c.csr, 3),
         f(relaxed.params.omega_r(), 1),
-        f(omega / csr * p.d, 3)
+        f(c.omega / c.csr * p.d, 3)
     );
     let _ = writeln!(
         md,
@@ -1399,32 +1310,8 @@ fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
     let case = c.case;
     let p = c.p;
     let finest = &c.finest;
-    let refine = &c.refine;
-    let t_p_end = c.t_p_end;
-    let t_end = c.t_end;
-    let l2_classical_p = c.l2_classical_p;
-    let l2_classical_all = c.l2_classical_all;
-    let l2_relaxed_p = c.l2_relaxed_p;
-    let l2_relaxed_all = c.l2_relaxed_all;
-    let l2_frozen_p = c.l2_frozen_p;
-    let l2_frozen_all = c.l2_frozen_all;
+    let refine = &c.numbers.refinement;
     let cp = c.cp;
-    let csr = c.csr;
-    let csf = c.csf;
-    let cr_relaxed = c.cr_relaxed;
-    let cr_frozen = c.cr_frozen;
-    let cr_frozen_navier = c.cr_frozen_navier;
-    let omega = c.omega;
-    let kd_p = c.kd_p;
-    let dphase = c.dphase;
-    let tol_p = c.tol_p;
-    let onset_fem = c.onset_fem;
-    let onset_classical = c.onset_classical;
-    let tol_onset = c.tol_onset;
-    let delay_r = c.delay_r;
-    let delay_r_theory = c.delay_r_theory;
-    let rate_p = c.rate_p;
-    let rate_s = c.rate_s;
     let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     let row =
         |id: &str, quantity: &str, paper: &str, ours: f64, unit: &str, cause: String| ReportRow {
@@ -1442,55 +1329,55 @@ fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
             "fem_trace_l2_p_window",
             "Normalised L2 difference, classical LSM vs FEM, 10 mm u_y trace, P window",
             "\"generally consistent ... minor departures in amplitude\" (Fig. 14, no number)",
-            l2_classical_p,
+            c.numbers.l2_classical_p,
             "",
             format!(
                 "P window [0, {}] µs. The P arrival agrees (onsets {} and {} µs), but the surface P amplitude depends \
                  on c_P/c_S ({} frozen against {} relaxed in the FEM), so the classical LSM's P is about twice the FEM's.",
-                f(t_p_end, 3),
-                f(onset_classical, 4),
-                f(onset_fem, 4),
-                f(cp / csf, 3),
-                f(cp / csr, 3)
+                f(c.numbers.t_p_end, 3),
+                f(c.numbers.onset_classical, 4),
+                f(c.numbers.onset_fem, 4),
+                f(cp / c.csf, 3),
+                f(cp / c.csr, 3)
             ),
         ),
         row(
             "fem_trace_l2_p_window_relaxed",
             "Normalised L2 difference, relaxed LSM (Table 2 I) vs FEM, 10 mm u_y trace, P window",
             "— (not in the paper)",
-            l2_relaxed_p,
+            c.numbers.l2_relaxed_p,
             "",
             format!(
                 "Within the physics tolerance {} = Bloch P phase mismatch {} rad + surface boundary layer kd_P = {}.",
-                f(tol_p, 3),
-                f(dphase, 3),
-                f(kd_p, 3)
+                f(c.numbers.tol_p, 3),
+                f(c.dphase, 3),
+                f(c.kd_p, 3)
             ),
         ),
         row(
             "fem_p_onset_difference",
             "P onset at 10 mm, classical LSM minus FEM",
             "— (Fig. 14: the P arrivals coincide)",
-            onset_classical - onset_fem,
+            c.numbers.onset_classical - c.numbers.onset_fem,
             "µs",
             format!(
                 "Tolerance {} µs (one sample + the Bloch P travel-time mismatch): both have c_P = √((λ+2µ)/ρ).",
-                f(tol_onset, 4)
+                f(c.numbers.tol_onset, 4)
             ),
         ),
         row(
             "fem_rayleigh_delay",
             "Delay of the Eqs. 66-67 FEM's S/surface part behind the classical LSM's at 10 mm (cross-correlation, finest refinement level, ζ = 0)",
             "— (Fig. 14 shows no such offset)",
-            delay_r,
+            c.numbers.delay_r,
             "µs",
             format!(
                 "Continuum prediction r(1/c_R,relaxed − 1/c_R,frozen) = {} µs (c_R = {} against {} km/s, the frozen \
                  continuum's own surface wave): the FEM with Eqs. 66–67 is the relaxed medium, the I → ∞ lattice the \
                  frozen one. Measured at d = {} mm; at the paper's d the lattice's surface pulse is too dispersed.",
-                f(delay_r_theory, 3),
-                f(cr_relaxed, 3),
-                f(cr_frozen, 3),
+                f(c.numbers.delay_r_theory, 3),
+                f(c.numbers.cr_relaxed, 3),
+                f(c.numbers.cr_frozen, 3),
                 finest.d
             ),
         ),
@@ -1498,29 +1385,29 @@ fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
             "fem_frozen_surface_wave_speed",
             "Surface-wave speed of the frozen-rotation continuum (the I → ∞ lattice's long-wave limit)",
             "— (not in the paper)",
-            cr_frozen,
+            c.numbers.cr_frozen,
             "km/s",
             format!(
                 "{}·c_S,frozen. Rayleigh's formula with (c_P, c_S,frozen) would give {} km/s: the frozen continuum's \
                  free-surface traction differs (null Lagrangian 2η det ∇u).",
-                f(cr_frozen / csf, 4),
-                f(cr_frozen_navier, 3)
+                f(c.numbers.cr_frozen / c.csf, 4),
+                f(c.numbers.cr_frozen_navier, 3)
             ),
         ),
         row(
             "fem_trace_l2_before_reflection",
             "Normalised L2 difference, classical LSM vs FEM (Eqs. 66-67), 10 mm u_y trace, before edge reflections",
             "\"generally consistent\" (Fig. 14, no number)",
-            l2_classical_all,
+            c.numbers.l2_classical_all,
             "",
             format!(
                 "Window [0, {}] µs. The FEM (Eqs. 66–67) has the relaxed c_S = {} km/s, the I → ∞ LSM the frozen {} km/s \
                  (×{}): the S and surface pulses are offset, so the difference is O(1) by physics, not by error; it does \
                  not fall on refinement (orders {}).",
-                f(t_end, 3),
-                f(csr, 3),
-                f(csf, 3),
-                f(csf / csr, 3),
+                f(c.numbers.t_end, 3),
+                f(c.csr, 3),
+                f(c.csf, 3),
+                f(c.csf / c.csr, 3),
                 orders_relaxed.join(", ")
             ),
         ),
@@ -1528,12 +1415,12 @@ fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
             "fem_frozen_trace_l2_before_reflection",
             "Normalised L2 difference, classical LSM vs frozen-rotation FEM, 10 mm u_y trace, before edge reflections (paper's d, ζ = 0.06)",
             "— (not in the paper)",
-            l2_frozen_all,
+            c.numbers.l2_frozen_all,
             "",
             format!(
                 "The same continuum, discretised twice at kd_S = {}; P window {}. It falls on refinement (next rows).",
-                f(omega / csf * p.d, 3),
-                f(l2_frozen_p, 3)
+                f(c.omega / c.csf * p.d, 3),
+                f(c.numbers.l2_frozen_p, 3)
             ),
         ),
         row(
@@ -1576,12 +1463,12 @@ fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
             "fem_trace_l2_relaxed_before_reflection",
             "Normalised L2 difference, relaxed LSM (Table 2 I) vs FEM, 10 mm u_y trace, before edge reflections",
             "— (not in the paper)",
-            l2_relaxed_all,
+            c.numbers.l2_relaxed_all,
             "",
             format!(
                 "Same long-wave speeds as the FEM; the remainder is the two discretisations' dispersion and surface \
                  layers at kd_P = {} (d = {} mm).",
-                f(kd_p, 3),
+                f(c.kd_p, 3),
                 case.d
             ),
         ),
@@ -1589,7 +1476,7 @@ fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
             "fem_convergence_rate_p",
             "FEM observed convergence rate, standing P wave (finest pair)",
             "— (expected 2 for P1 + lumped mass + leapfrog)",
-            rate_p,
+            c.rate_p,
             "",
             "Second order as expected; the rate is from the two finest meshes.".into(),
         ),
@@ -1597,7 +1484,7 @@ fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
             "fem_convergence_rate_s",
             "FEM observed convergence rate, standing S wave (finest pair)",
             "— (expected 2 for P1 + lumped mass + leapfrog)",
-            rate_s,
+            c.rate_s,
             "",
             "Second order as expected; the rate is from the two finest meshes.".into(),
         ),

@@ -5,7 +5,7 @@
 //! Pure: the CLI reads the files and passes their text. Inputs per solver:
 //! - the deck's `tabular_data_file` (Dakota's annotated format: `%eval_id interface <vars>
 //!   <responses>`, one row per evaluation the solver asked for; the built-in solver writes the
-//!   same layout, see [`crate::calibrate::output`]);
+//!   same layout; both are read and written by [`crate::dakota::output`]);
 //! - optionally the `mlsm calibrate --json` summary (best point, residual norm, termination);
 //! - optionally the run log (stdout), from which the final `<<<<< Best …` blocks and, for
 //!   Dakota, NL2SOL's own iteration table (`IT NF F …`) are read.
