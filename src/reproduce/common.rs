@@ -29,11 +29,11 @@ use rayon::prelude::*;
 
 use super::{NamedFigure, ReportRow, ReproduceError, Scale};
 use crate::analysis::dispersion::{Branches, Wave};
-use crate::analysis::{analyze, Analysis, AnalysisSettings};
+use crate::analysis::{analyze, Analysis};
 use crate::bloch::LatticeParams;
 use crate::config::{self, Setup};
 use crate::plot::Figure;
-use crate::sim::run::{execute, RunOutput};
+use crate::sim::run::RunOutput;
 
 /// Copper, Table 1: c_P/c_S = 4965/2572.
 pub const COPPER_RATIO: f64 = 1.9304;
@@ -257,7 +257,7 @@ impl Run {
     }
 
     pub(super) fn analysis(&self, study: &str) -> Result<Analysis, ReproduceError> {
-        let settings = AnalysisSettings::from_setup(&self.setup).map_err(|e| fail(study, e))?;
+        let settings = self.setup.analysis_settings();
         analyze(&self.setup, &self.out.traces, &settings).map_err(|e| fail(study, e))
     }
 }
@@ -270,7 +270,7 @@ pub(super) fn run_all(study: &str, models: &[Model]) -> Result<Vec<Run>, Reprodu
         .map(|(i, m)| {
             let name = format!("{study} run {i}");
             let setup = config::load(&m.toml(), &name, &[]).map_err(|e| fail(study, e))?;
-            let out = execute(&setup, |_, _| {}).map_err(|e| fail(study, e))?;
+            let out = setup.run(|_, _| {}).map_err(|e| fail(study, e))?;
             Ok(Run { setup, out })
         })
         .collect()

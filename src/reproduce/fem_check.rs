@@ -44,7 +44,7 @@ use crate::analysis::dispersion::{Branches, Wave};
 use crate::bloch::LatticeParams;
 use crate::config::{self, Setup};
 use crate::fem::{
-    execute_fem, standing_wave_convergence, Continuum, ConvergenceRow, FemModel, Material, WaveMode,
+    standing_wave_convergence, Continuum, ConvergenceRow, FemModel, Material, WaveMode,
 };
 use crate::plot::{
     robust_colour_limit, Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker,
@@ -52,7 +52,7 @@ use crate::plot::{
 };
 use crate::signal::compare::{normalised_l2, onset_time};
 use crate::signal::xcorr::windowed_delay;
-use crate::sim::run::{execute, RunOutput};
+use crate::sim::run::RunOutput;
 use crate::theory::{
     rayleigh_speed, rayleigh_speed_frozen_rotation, LatticeLongWave, RotationLimit,
 };
@@ -145,11 +145,13 @@ fn err(study: &str, e: impl std::fmt::Display) -> ReproduceError {
 }
 
 fn run_lsm(setup: &Setup, study: &str) -> Result<RunOutput, ReproduceError> {
-    execute(setup, |_, _| {}).map_err(|e| err(study, e))
+    setup.run(|_, _| {}).map_err(|e| err(study, e))
 }
 
 fn run_fem(setup: &Setup, continuum: Continuum, study: &str) -> Result<RunOutput, ReproduceError> {
-    execute_fem(setup, continuum, |_, _| {}).map_err(|e| err(study, e))
+    setup
+        .run_fem(continuum, |_, _| {})
+        .map_err(|e| err(study, e))
 }
 
 /// Long-wave speeds (c_P, c_S relaxed, c_S frozen) in km/s.
@@ -166,8 +168,13 @@ fn speeds(p: &LatticeParams) -> (f64, f64, f64) {
 
 /// Wavelet centre t_c (µs) and frequency f (MHz) of the setup's source.
 fn source_timing(setup: &Setup) -> (f64, f64) {
-    let s = &setup.raw.source;
-    (0.5 * s.period + s.delay, s.frequency)
+    match setup.source {
+        Some(s) => (
+            crate::analysis::wavelet_centre(&s.wavelet),
+            s.wavelet.frequency(),
+        ),
+        None => (f64::NAN, f64::NAN),
+    }
 }
 
 /// The u_y snapshot of a run as a field panel (coordinates in mm).
@@ -735,18 +742,18 @@ fn fig13_snapshot(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceE
     let of = &c.of;
     let ofz = &c.ofz;
     // Fig. 13.
-    let limit = colour_limit(&classical, &[&oc, &or, &of, &ofz]);
+    let limit = colour_limit(classical, &[oc, or, of, ofz]);
     let fig13 = Figure::new(format!(
         "Fig. 13 Vertical displacement u_y at t = {SNAPSHOT_US} µs on the same nodes (d = {} mm): FEM against LSM",
         case.d
     ))
     .rows(2)
-    .panel(field_panel(&classical, &of, "(a) FEM (P1, lumped mass, Eqs. 66-67)", limit, st)?)
-    .panel(field_panel(&classical, &oc, "(b) classical LSM, I = 1e8·I⁰", limit, st)?)
-    .panel(field_panel(&relaxed, &or, "(c) LSM, Table 2 I (relaxed)", limit, st)?)
+    .panel(field_panel(classical, of, "(a) FEM (P1, lumped mass, Eqs. 66-67)", limit, st)?)
+    .panel(field_panel(classical, oc, "(b) classical LSM, I = 1e8·I⁰", limit, st)?)
+    .panel(field_panel(relaxed, or, "(c) LSM, Table 2 I (relaxed)", limit, st)?)
     .panel(field_panel(
-        &classical,
-        &ofz,
+        classical,
+        ofz,
         "(d) FEM, frozen-rotation continuum (Eqs. 66-67 + η)",
         limit,
         st,
@@ -801,9 +808,9 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
             .ref_line(RefLine::vertical(c.numbers.t_end).label("reflections"))
     };
     let series = |name: &str, u: &[f64]| {
-        Series::from_xy(name, &times, &u.iter().map(|v| v * 1e3).collect::<Vec<_>>())
+        Series::from_xy(name, times, &u.iter().map(|v| v * 1e3).collect::<Vec<_>>())
     };
-    let fem_s = series("FEM, Eqs. 66-67", &uf)?;
+    let fem_s = series("FEM, Eqs. 66-67", uf)?;
     let ya = Axis::linear("u_y (µm)");
     let xa = Axis::linear("Time (µs)").range(0.0, case.duration);
     let panel_a = marks(
@@ -813,7 +820,7 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
             ya.clone(),
         )
         .series(fem_s.clone())
-        .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
+        .series(series("classical LSM", uc)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
         c.csf,
         c.numbers.cr_frozen,
@@ -825,7 +832,7 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
             ya,
         )
         .series(fem_s)
-        .series(series("LSM, Table 2 I", &ur)?.line(LineStyle::Dashed))
+        .series(series("LSM, Table 2 I", ur)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
         c.csr,
         c.numbers.cr_relaxed,
@@ -840,8 +847,8 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
             Axis::linear("Time (µs)").range(0.0, case.duration),
             Axis::linear("u_y (µm)"),
         )
-        .series(series("FEM, frozen rotation", &uz)?)
-        .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
+        .series(series("FEM, frozen rotation", uz)?)
+        .series(series("classical LSM", uc)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
         c.csf,
         c.numbers.cr_frozen,
@@ -863,10 +870,10 @@ fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceErro
         Axis::linear("Time (µs)"),
         Axis::linear("u_y (µm)"),
     )
-    .series(Series::new("FEM, Eqs. 66-67", zoom(&uf)))
-    .series(Series::new("classical LSM", zoom(&uc)).line(LineStyle::Dashed))
-    .series(Series::new("LSM, Table 2 I", zoom(&ur)).line(LineStyle::Dotted))
-    .series(Series::new("FEM, frozen rotation", zoom(&uz)))
+    .series(Series::new("FEM, Eqs. 66-67", zoom(uf)))
+    .series(Series::new("classical LSM", zoom(uc)).line(LineStyle::Dashed))
+    .series(Series::new("LSM, Table 2 I", zoom(ur)).line(LineStyle::Dotted))
+    .series(Series::new("FEM, frozen rotation", zoom(uz)))
     .ref_line(RefLine::vertical(c.numbers.t_on + r / cp).label("P"))
     .legend(LegendPosition::LowerLeft);
     let fig14 = Figure::new(format!(
@@ -921,8 +928,8 @@ fn convergence_figure(c: &FemComputation) -> (NamedFigure, Table) {
                 Axis::log10("Mesh spacing h (mm)"),
                 Axis::log10("Error max|u − u_exact|/A"),
             )
-            .series(Series::new("P wave", pts(&conv_p)).marker(Marker::Circle))
-            .series(Series::new("S wave", pts(&conv_s)).marker(Marker::Square))
+            .series(Series::new("P wave", pts(conv_p)).marker(Marker::Circle))
+            .series(Series::new("S wave", pts(conv_s)).marker(Marker::Square))
             .series(Series::new("slope 2 (reference)", slope2).line(LineStyle::Dotted))
             .legend(LegendPosition::LowerRight),
         );

@@ -219,7 +219,10 @@ pub fn study(scale: Scale) -> Result<StudyOutput, ReproduceError> {
         "Model: {}; d = {} mm, R = {} mm, absorbing arc, Δt = 10 ns, 10 µs, ζ = 0.",
         scale_note(scale),
         runs[0].setup.params.d,
-        runs[0].setup.raw.lattice.radius.unwrap_or(f64::NAN)
+        match runs[0].setup.lattice.domain {
+            crate::lattice::Domain::HalfDisc { radius } => radius,
+            _ => f64::NAN,
+        }
     );
     out.markdown = md;
     Ok(out)
