@@ -3,7 +3,7 @@
 //!
 //! # Models
 //! Every run is a configuration built here as TOML text and validated by
-//! [`crate::config::load`], then stepped by [`crate::sim::run::execute`]; independent runs of
+//! [`crate::config::load`], then stepped by [`crate::config::Setup::run`]; independent runs of
 //! a study go through rayon (`par_iter`), and every run is itself bit-identical for any thread
 //! count, so the outputs do not depend on `--threads`.
 //! - **Paper model** (Figs. 4–6, 8): the half-disc of Fig. 3 with an absorbing arc (sponge;
