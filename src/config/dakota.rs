@@ -7,27 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::Key;
 use crate::analysis::responses::{self, ResponseName, Targets};
-use crate::dakota::results::ResultsFormat;
-
-/// How results are written (the deck's `results_format`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ResultsFormatKind {
-    #[default]
-    Standard,
-    Labeled,
-    Json,
-}
-
-impl ResultsFormatKind {
-    pub fn format(self) -> ResultsFormat {
-        match self {
-            ResultsFormatKind::Standard => ResultsFormat::Standard,
-            ResultsFormatKind::Labeled => ResultsFormat::StandardLabeled,
-            ResultsFormatKind::Json => ResultsFormat::Json,
-        }
-    }
-}
+use crate::dakota::format::ResultsFormat;
 
 /// The `[dakota]` table.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -40,7 +20,8 @@ pub struct DriverSettings {
     #[serde(default)]
     pub responses: Vec<String>,
     #[serde(default)]
-    pub results_format: ResultsFormatKind,
+    /// How results are written: `standard`, `labeled` or `json`, as the deck says.
+    pub results_format: ResultsFormat,
     /// Relative finite-difference step of driver-side gradients.
     #[serde(default = "default_fd_step")]
     pub fd_step: f64,

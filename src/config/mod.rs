@@ -16,7 +16,7 @@ pub mod estimate;
 mod overrides;
 mod raw;
 
-pub use dakota::{DriverSettings, ResultsFormatKind};
+pub use dakota::DriverSettings;
 
 pub use overrides::{Key, Override, Value, ALTERNATIVE_KEYS, SECTIONS};
 pub use raw::*;

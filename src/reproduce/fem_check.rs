@@ -50,6 +50,8 @@ use crate::plot::{
     robust_colour_limit, Axis, FieldImage, Figure, LegendPosition, LinePlot, LineStyle, Marker,
     RefLine, Series,
 };
+use crate::signal::compare::{normalised_l2, onset_time};
+use crate::signal::xcorr::windowed_delay;
 use crate::sim::run::RunOutput;
 use crate::theory::{
     rayleigh_speed, rayleigh_speed_frozen_rotation, LatticeLongWave, RotationLimit,
@@ -357,81 +359,6 @@ pub fn snapshots(scale: Scale) -> Result<StudyOutput, ReproduceError> {
     })
 }
 
-/// Normalised L2 difference ‖a − b‖/‖b‖ over the samples with t in [t0, t1].
-pub fn normalised_l2(times: &[f64], a: &[f64], b: &[f64], t0: f64, t1: f64) -> f64 {
-    let (mut num, mut den) = (0.0, 0.0);
-    for ((t, x), y) in times.iter().zip(a).zip(b) {
-        if *t >= t0 && *t <= t1 {
-            num += (x - y) * (x - y);
-            den += y * y;
-        }
-    }
-    if den > 0.0 {
-        (num / den).sqrt()
-    } else {
-        f64::NAN
-    }
-}
-
-/// First time (µs) at which |u| reaches `level`, linearly interpolated between samples.
-pub fn onset_time(times: &[f64], u: &[f64], level: f64) -> Option<f64> {
-    let k = u.iter().position(|v| v.abs() >= level)?;
-    if k == 0 {
-        return times.first().copied();
-    }
-    let (a, b) = (u[k - 1].abs(), u[k].abs());
-    let w = if b > a { (level - a) / (b - a) } else { 1.0 };
-    Some(times[k - 1] + w * (times[k] - times[k - 1]))
-}
-
-/// Delay D (µs) that maximises Σ a(t)·b(t + D) over the samples of [t0, t1] of `a` (|D| ≤
-/// `max_lag`), refined by the vertex of the parabola through the three best lags: b(t) ≈
-/// a(t − D).
-pub fn xcorr_delay(
-    times: &[f64],
-    a: &[f64],
-    b: &[f64],
-    t0: f64,
-    t1: f64,
-    max_lag: f64,
-) -> Option<f64> {
-    let dt = times.get(1)? - times.first()?;
-    let lags = (max_lag / dt).round() as isize;
-    let idx: Vec<usize> = (0..times.len())
-        .filter(|&n| times[n] >= t0 && times[n] <= t1)
-        .collect();
-    let r = |tau: isize| -> f64 {
-        idx.iter()
-            .filter_map(|&n| {
-                let m = n as isize + tau;
-                (m >= 0 && (m as usize) < b.len()).then(|| a[n] * b[m as usize])
-            })
-            .sum()
-    };
-    let vals: Vec<f64> = (-lags..=lags).map(r).collect();
-    let (best, _) = vals
-        .iter()
-        .enumerate()
-        .fold((0usize, f64::NEG_INFINITY), |acc, (i, &v)| {
-            if v > acc.1 {
-                (i, v)
-            } else {
-                acc
-            }
-        });
-    if best == 0 || best + 1 == vals.len() {
-        return None;
-    }
-    let (rm, r0, rp) = (vals[best - 1], vals[best], vals[best + 1]);
-    let den = rm - 2.0 * r0 + rp;
-    let delta = if den != 0.0 {
-        0.5 * (rm - rp) / den
-    } else {
-        0.0
-    };
-    Some(((best as isize - lags) as f64 + delta) * dt)
-}
-
 /// The comparison windows of a setup (µs): (t_on, end of the P window, end before reflections).
 fn windows(case: &Sec4, setup: &Setup) -> (f64, f64, f64) {
     let (cp, _, csf) = speeds(&setup.params);
@@ -561,7 +488,8 @@ fn refinement(
             frozen_all,
             relaxed_p: normalised_l2(&times, &ul, &ur, 0.0, t_p_end),
             relaxed_all,
-            delay_relaxed: xcorr_delay(&times, &ul, &ur, t_p_end, t_end, 1.5).unwrap_or(f64::NAN),
+            delay_relaxed: windowed_delay(&times, &ul, &ur, t_p_end, t_end, 1.5)
+                .unwrap_or(f64::NAN),
             order_frozen: order(prev.map(|r| r.frozen_all), frozen_all, d_prev),
             order_relaxed: order(prev.map(|r| r.relaxed_all), relaxed_all, d_prev),
         });
@@ -617,8 +545,58 @@ pub struct FemNumbers {
     pub conv_s: Vec<ConvergenceRow>,
 }
 
+/// Everything the Figs. 13–14 study computes, before any figure or text: its runs, their
+/// 10 mm u_y traces, the speeds and windows, and the numbers ([`FemNumbers`]).
+struct FemComputation {
+    case: Sec4,
+    classical: Setup,
+    relaxed: Setup,
+    oc: RunOutput,
+    or: RunOutput,
+    of: RunOutput,
+    ofz: RunOutput,
+    times: Vec<f64>,
+    uc: Vec<f64>,
+    ur: Vec<f64>,
+    uf: Vec<f64>,
+    uz: Vec<f64>,
+    p: LatticeParams,
+    frozen_material: Material,
+    finest: LevelTraces,
+    cols: Vec<usize>,
+    cp: f64,
+    csr: f64,
+    csf: f64,
+    omega: f64,
+    cp_lsm_f: f64,
+    cp_fem_f: f64,
+    kd_p: f64,
+    dphase: f64,
+    d0: f64,
+    rate_p: f64,
+    rate_s: f64,
+    numbers: FemNumbers,
+}
+
 /// Figs. 13–14 and the FEM convergence, with the numbers as data.
 pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceError> {
+    let c = compute(scale)?;
+    let (fig13, table13) = fig13_snapshot(&c)?;
+    let (fig14, table14) = fig14_trace(&c)?;
+    let (fig_conv, table_conv) = convergence_figure(&c);
+    let (fig_ref, table_ref, table_fine) = refinement_figure(&c)?;
+    let out = StudyOutput {
+        tables: vec![table13, table14, table_conv, table_ref, table_fine],
+        figures: vec![fig13, fig14, fig_conv, fig_ref],
+        rows: report_rows(&c),
+        markdown: markdown(&c),
+    };
+    Ok((out, c.numbers))
+}
+
+/// The runs and the numbers of Figs. 13–14: the Sec. 4 model by the classical and the relaxed
+/// LSM and by both FEMs, the refinement study and the FEM's own convergence.
+fn compute(scale: Scale) -> Result<FemComputation, ReproduceError> {
     let st = STUDY_FEM;
     let case = Sec4::at(scale);
     let classical = case.setup(CLASSICAL_INERTIA_RATIO, st)?;
@@ -693,6 +671,9 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     let conv_s = standing_wave_convergence(&conv_params, Continuum::Relaxed, WaveMode::S, &cols)
         .map_err(|e| err(st, e))?;
 
+    let rate = |rows: &[ConvergenceRow]| rows.last().and_then(|r| r.rate).unwrap_or(f64::NAN);
+    let (rate_p, rate_s) = (rate(&conv_p), rate(&conv_s));
+
     let numbers = FemNumbers {
         t_on,
         t_p_end,
@@ -712,29 +693,71 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         cr_relaxed,
         cr_frozen,
         cr_frozen_navier,
-        refinement: refine.clone(),
-        conv_p: conv_p.clone(),
-        conv_s: conv_s.clone(),
+        refinement: refine,
+        conv_p,
+        conv_s,
     };
 
+    Ok(FemComputation {
+        case,
+        classical,
+        relaxed,
+        oc,
+        or,
+        of,
+        ofz,
+        times,
+        uc,
+        ur,
+        uf,
+        uz,
+        p,
+        frozen_material,
+        finest,
+        cols,
+        cp,
+        csr,
+        csf,
+        omega,
+        cp_lsm_f,
+        cp_fem_f,
+        kd_p,
+        dphase,
+        d0,
+        rate_p,
+        rate_s,
+        numbers,
+    })
+}
+
+/// Fig. 13: the u_y snapshots of the four runs on the same nodes, and their table.
+fn fig13_snapshot(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceError> {
+    let st = STUDY_FEM;
+    let lat = &c.classical.lattice;
+    let case = c.case;
+    let classical = &c.classical;
+    let relaxed = &c.relaxed;
+    let oc = &c.oc;
+    let or = &c.or;
+    let of = &c.of;
+    let ofz = &c.ofz;
     // Fig. 13.
-    let limit = colour_limit(&classical, &[&oc, &or, &of, &ofz]);
+    let limit = colour_limit(classical, &[oc, or, of, ofz]);
     let fig13 = Figure::new(format!(
         "Fig. 13 Vertical displacement u_y at t = {SNAPSHOT_US} µs on the same nodes (d = {} mm): FEM against LSM",
         case.d
     ))
     .rows(2)
-    .panel(field_panel(&classical, &of, "(a) FEM (P1, lumped mass, Eqs. 66-67)", limit, st)?)
-    .panel(field_panel(&classical, &oc, "(b) classical LSM, I = 1e8·I⁰", limit, st)?)
-    .panel(field_panel(&relaxed, &or, "(c) LSM, Table 2 I (relaxed)", limit, st)?)
+    .panel(field_panel(classical, of, "(a) FEM (P1, lumped mass, Eqs. 66-67)", limit, st)?)
+    .panel(field_panel(classical, oc, "(b) classical LSM, I = 1e8·I⁰", limit, st)?)
+    .panel(field_panel(relaxed, or, "(c) LSM, Table 2 I (relaxed)", limit, st)?)
     .panel(field_panel(
-        &classical,
-        &ofz,
+        classical,
+        ofz,
         "(d) FEM, frozen-rotation continuum (Eqs. 66-67 + η)",
         limit,
         st,
     )?);
-    let lat = &classical.lattice;
     let mut csv13 = String::from(
         "x_mm,y_mm,uy_fem_mm,uy_lsm_classical_mm,uy_lsm_relaxed_mm,uy_fem_frozen_mm\n",
     );
@@ -753,83 +776,105 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             );
         }
     }
+    Ok((
+        NamedFigure {
+            name: "fig13_fem_snapshot".into(),
+            figure: fig13,
+            width: 1400,
+            height: 860,
+        },
+        Table {
+            name: "fig13_fem_snapshot".into(),
+            csv: csv13,
+        },
+    ))
+}
 
-    // Fig. 14.
+/// Fig. 14: the 10 mm u_y traces of the four runs, and their table.
+fn fig14_trace(c: &FemComputation) -> Result<(NamedFigure, Table), ReproduceError> {
     let r = RECEIVER_MM;
+    let case = c.case;
+    let times = &c.times;
+    let uc = &c.uc;
+    let ur = &c.ur;
+    let uf = &c.uf;
+    let uz = &c.uz;
+    let cp = c.cp;
+    // Fig. 14.
     let marks = |lp: LinePlot, cs: f64, cr: f64| {
-        lp.ref_line(RefLine::vertical(t_on + r / cp).label("P"))
-            .ref_line(RefLine::vertical(t_on + r / cs).label("S"))
-            .ref_line(RefLine::vertical(t_on + r / cr).label("R"))
-            .ref_line(RefLine::vertical(t_end).label("reflections"))
+        lp.ref_line(RefLine::vertical(c.numbers.t_on + r / cp).label("P"))
+            .ref_line(RefLine::vertical(c.numbers.t_on + r / cs).label("S"))
+            .ref_line(RefLine::vertical(c.numbers.t_on + r / cr).label("R"))
+            .ref_line(RefLine::vertical(c.numbers.t_end).label("reflections"))
     };
     let series = |name: &str, u: &[f64]| {
-        Series::from_xy(name, &times, &u.iter().map(|v| v * 1e3).collect::<Vec<_>>())
+        Series::from_xy(name, times, &u.iter().map(|v| v * 1e3).collect::<Vec<_>>())
     };
-    let fem_s = series("FEM, Eqs. 66-67", &uf)?;
+    let fem_s = series("FEM, Eqs. 66-67", uf)?;
     let ya = Axis::linear("u_y (µm)");
     let xa = Axis::linear("Time (µs)").range(0.0, case.duration);
     let panel_a = marks(
         LinePlot::new(
-            format!("(a) FEM (Eqs. 66-67) against classical LSM (I = 1e8·I⁰): L2 = {} (P window), {} (before reflections)", f(l2_classical_p, 3), f(l2_classical_all, 3)),
+            format!("(a) FEM (Eqs. 66-67) against classical LSM (I = 1e8·I⁰): L2 = {} (P window), {} (before reflections)", f(c.numbers.l2_classical_p, 3), f(c.numbers.l2_classical_all, 3)),
             xa.clone(),
             ya.clone(),
         )
         .series(fem_s.clone())
-        .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
+        .series(series("classical LSM", uc)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
-        csf,
-        cr_frozen,
+        c.csf,
+        c.numbers.cr_frozen,
     );
     let panel_b = marks(
         LinePlot::new(
-            format!("(c) FEM against relaxed LSM (Table 2 I): L2 = {} (P window), {} (before reflections)", f(l2_relaxed_p, 3), f(l2_relaxed_all, 3)),
+            format!("(c) FEM against relaxed LSM (Table 2 I): L2 = {} (P window), {} (before reflections)", f(c.numbers.l2_relaxed_p, 3), f(c.numbers.l2_relaxed_all, 3)),
             xa,
             ya,
         )
         .series(fem_s)
-        .series(series("LSM, Table 2 I", &ur)?.line(LineStyle::Dashed))
+        .series(series("LSM, Table 2 I", ur)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
-        csr,
-        cr_relaxed,
+        c.csr,
+        c.numbers.cr_relaxed,
     );
     let panel_z = marks(
         LinePlot::new(
             format!(
                 "(b) frozen-rotation FEM against classical LSM: L2 = {} (P window), {} (before reflections)",
-                f(l2_frozen_p, 3),
-                f(l2_frozen_all, 3)
+                f(c.numbers.l2_frozen_p, 3),
+                f(c.numbers.l2_frozen_all, 3)
             ),
             Axis::linear("Time (µs)").range(0.0, case.duration),
             Axis::linear("u_y (µm)"),
         )
-        .series(series("FEM, frozen rotation", &uz)?)
-        .series(series("classical LSM", &uc)?.line(LineStyle::Dashed))
+        .series(series("FEM, frozen rotation", uz)?)
+        .series(series("classical LSM", uc)?.line(LineStyle::Dashed))
         .legend(LegendPosition::LowerRight),
-        csf,
-        cr_frozen,
+        c.csf,
+        c.numbers.cr_frozen,
     );
     let zoom = |u: &[f64]| -> Vec<(f64, f64)> {
         times
             .iter()
             .zip(u)
-            .filter(|(t, _)| **t >= t_on + r / cp - 0.4 && **t <= t_p_end)
+            .filter(|(t, _)| **t >= c.numbers.t_on + r / cp - 0.4 && **t <= c.numbers.t_p_end)
             .map(|(t, v)| (*t, v * 1e3))
             .collect()
     };
     let panel_c = LinePlot::new(
         format!(
             "(d) the P window: onsets agree (FEM {} µs, classical LSM {} µs); the surface P amplitude follows c_S",
-            f(onset_fem, 3),
-            f(onset_classical, 3)
+            f(c.numbers.onset_fem, 3),
+            f(c.numbers.onset_classical, 3)
         ),
         Axis::linear("Time (µs)"),
         Axis::linear("u_y (µm)"),
     )
-    .series(Series::new("FEM, Eqs. 66-67", zoom(&uf)))
-    .series(Series::new("classical LSM", zoom(&uc)).line(LineStyle::Dashed))
-    .series(Series::new("LSM, Table 2 I", zoom(&ur)).line(LineStyle::Dotted))
-    .series(Series::new("FEM, frozen rotation", zoom(&uz)))
-    .ref_line(RefLine::vertical(t_on + r / cp).label("P"))
+    .series(Series::new("FEM, Eqs. 66-67", zoom(uf)))
+    .series(Series::new("classical LSM", zoom(uc)).line(LineStyle::Dashed))
+    .series(Series::new("LSM, Table 2 I", zoom(ur)).line(LineStyle::Dotted))
+    .series(Series::new("FEM, frozen rotation", zoom(uz)))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / cp).label("P"))
     .legend(LegendPosition::LowerLeft);
     let fig14 = Figure::new(format!(
         "Fig. 14 Vertical displacement at the surface receiver {r} mm from the source: FEM against LSM (d = {} mm)",
@@ -849,7 +894,24 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             uf[k], uc[k], ur[k], uz[k]
         );
     }
+    Ok((
+        NamedFigure {
+            name: "fig14_fem_trace".into(),
+            figure: fig14,
+            width: 1200,
+            height: 1700,
+        },
+        Table {
+            name: "fig14_fem_trace".into(),
+            csv: csv14,
+        },
+    ))
+}
 
+/// The FEM's convergence on standing plane waves: figure and table.
+fn convergence_figure(c: &FemComputation) -> (NamedFigure, Table) {
+    let conv_p = &c.numbers.conv_p;
+    let conv_s = &c.numbers.conv_s;
     // Convergence figure and table.
     let pts = |rows: &[ConvergenceRow]| rows.iter().map(|r| (r.h, r.error)).collect::<Vec<_>>();
     // The slope-2 reference runs a factor 2 below the S errors, so that it overlays neither.
@@ -859,17 +921,15 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     );
     let e_lo = 0.5 * conv_s.last().map_or(1.0, |r| r.error);
     let slope2 = vec![(h_hi, e_lo * (h_hi / h_lo).powi(2)), (h_lo, e_lo)];
-    let rate = |rows: &[ConvergenceRow]| rows.last().and_then(|r| r.rate).unwrap_or(f64::NAN);
-    let (rate_p, rate_s) = (rate(&conv_p), rate(&conv_s));
     let fig_conv = Figure::new("FEM convergence on refinement: standing plane waves in a periodic box (P1, lumped mass, leapfrog)")
         .panel(
             LinePlot::new(
-                format!("max nodal error after 2¼ periods; observed rates P {}, S {}", f(rate_p, 3), f(rate_s, 3)),
+                format!("max nodal error after 2¼ periods; observed rates P {}, S {}", f(c.rate_p, 3), f(c.rate_s, 3)),
                 Axis::log10("Mesh spacing h (mm)"),
                 Axis::log10("Error max|u − u_exact|/A"),
             )
-            .series(Series::new("P wave", pts(&conv_p)).marker(Marker::Circle))
-            .series(Series::new("S wave", pts(&conv_s)).marker(Marker::Square))
+            .series(Series::new("P wave", pts(conv_p)).marker(Marker::Circle))
+            .series(Series::new("S wave", pts(conv_s)).marker(Marker::Square))
             .series(Series::new("slope 2 (reference)", slope2).line(LineStyle::Dotted))
             .legend(LegendPosition::LowerRight),
         );
@@ -888,7 +948,41 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             );
         }
     }
+    (
+        NamedFigure {
+            name: "fem_convergence".into(),
+            figure: fig_conv,
+            width: 1000,
+            height: 750,
+        },
+        Table {
+            name: "fem_convergence".into(),
+            csv: csv_conv,
+        },
+    )
+}
 
+/// An observed order as the report prints it ("—" for the coarsest level).
+fn order_text(o: Option<f64>) -> String {
+    o.map_or_else(|| "—".to_string(), |v| f(v, 2))
+}
+
+/// The observed orders of the refinement study, level by level after the coarsest: against the
+/// frozen-rotation FEM and against the Eqs. 66–67 FEM.
+fn refinement_orders(refine: &[RefinementRow]) -> (Vec<String>, Vec<String>) {
+    let orders = |g: fn(&RefinementRow) -> Option<f64>| {
+        refine.iter().skip(1).map(|r| order_text(g(r))).collect()
+    };
+    (orders(|r| r.order_frozen), orders(|r| r.order_relaxed))
+}
+
+/// The refinement study: figure, its table and the finest level's traces.
+fn refinement_figure(c: &FemComputation) -> Result<(NamedFigure, Table, Table), ReproduceError> {
+    let r = RECEIVER_MM;
+    let case = c.case;
+    let finest = &c.finest;
+    let refine = &c.numbers.refinement;
+    let cp = c.cp;
     // The refinement study: figure and tables.
     let ref_pts =
         |g: fn(&RefinementRow) -> f64| refine.iter().map(|r| (r.d, g(r))).collect::<Vec<_>>();
@@ -899,17 +993,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     // A slope-1 reference a factor 2 below the finest frozen difference.
     let e1 = 0.5 * refine.last().map_or(1.0, |r| r.frozen_all);
     let slope1 = vec![(d_hi, e1 * d_hi / d_lo), (d_lo, e1)];
-    let order_text = |o: Option<f64>| o.map_or_else(|| "—".to_string(), |v| f(v, 2));
-    let orders_frozen: Vec<String> = refine
-        .iter()
-        .skip(1)
-        .map(|r| order_text(r.order_frozen))
-        .collect();
-    let orders_relaxed: Vec<String> = refine
-        .iter()
-        .skip(1)
-        .map(|r| order_text(r.order_relaxed))
-        .collect();
+    let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     let panel_ref = LinePlot::new(
         format!(
             "(a) ‖LSM − FEM‖/‖FEM‖ at 10 mm, ζ = 0; orders before reflections: frozen FEM {}, Eqs. 66-67 FEM {}",
@@ -935,8 +1019,8 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         format!(
             "(b) the 10 mm u_y trace at d = {} mm, ζ = 0: c_R = {} km/s (frozen continuum) against {} km/s (Eqs. 66-67)",
             finest.d,
-            f(cr_frozen, 3),
-            f(cr_relaxed, 3)
+            f(c.numbers.cr_frozen, 3),
+            f(c.numbers.cr_relaxed, 3)
         ),
         Axis::linear("Time (µs)").range(0.0, case.refined(finest.d).duration),
         Axis::linear("u_y (µm)"),
@@ -944,10 +1028,10 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
     .series(fine_series("classical LSM", &finest.lsm)?)
     .series(fine_series("FEM, frozen rotation", &finest.frozen)?.line(LineStyle::Dashed))
     .series(fine_series("FEM, Eqs. 66-67", &finest.relaxed)?.line(LineStyle::Dotted))
-    .ref_line(RefLine::vertical(t_on + r / cp).label("P"))
-    .ref_line(RefLine::vertical(t_on + r / cr_frozen).label("R frozen"))
-    .ref_line(RefLine::vertical(t_on + r / cr_relaxed).label("R relaxed"))
-    .ref_line(RefLine::vertical(t_end).label("reflections"))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / cp).label("P"))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / c.numbers.cr_frozen).label("R frozen"))
+    .ref_line(RefLine::vertical(c.numbers.t_on + r / c.numbers.cr_relaxed).label("R relaxed"))
+    .ref_line(RefLine::vertical(c.numbers.t_end).label("reflections"))
     .legend(LegendPosition::LowerLeft);
     let fig_ref = Figure::new(
         "Figs. 13-14 cross-check on refinement: the classical LSM converges to the FEM of its own (frozen-rotation) continuum",
@@ -959,7 +1043,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         "d_mm,kd_s,l2_frozen_p_window,l2_frozen_before_reflection,l2_relaxed_p_window,l2_relaxed_before_reflection,\
          delay_relaxed_fem_us,order_frozen,order_relaxed\n",
     );
-    for r in &refine {
+    for r in refine.iter() {
         let o = |v: Option<f64>| v.map(|x| format!("{x:?}")).unwrap_or_default();
         let _ = writeln!(
             csv_ref,
@@ -984,7 +1068,39 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             finest.lsm[k], finest.frozen[k], finest.relaxed[k]
         );
     }
+    Ok((
+        NamedFigure {
+            name: "fem_refinement".into(),
+            figure: fig_ref,
+            width: 1200,
+            height: 1000,
+        },
+        Table {
+            name: "fem_refinement".into(),
+            csv: csv_ref,
+        },
+        Table {
+            name: "fem_refinement_traces".into(),
+            csv: csv_fine,
+        },
+    ))
+}
 
+/// The REPORT.md section of Figs. 13–14.
+fn markdown(c: &FemComputation) -> String {
+    let r = RECEIVER_MM;
+    let lat = &c.classical.lattice;
+    let case = c.case;
+    let relaxed = &c.relaxed;
+    let p = c.p;
+    let finest = &c.finest;
+    let refine = &c.numbers.refinement;
+    let conv_p = &c.numbers.conv_p;
+    let conv_s = &c.numbers.conv_s;
+    let cols = &c.cols;
+    let cp = c.cp;
+    let d0 = c.d0;
+    let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     // Markdown.
     let mut md = String::new();
     let _ = writeln!(
@@ -1016,26 +1132,26 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
          differs from plane elasticity with those speeds by the null Lagrangian 2η det ∇u, which changes the \
          free-surface traction (theory::rayleigh_speed_frozen_rotation).\n",
         f(cp, 3),
-        f(csr, 3),
-        f(csf, 3),
-        f(csf / csr, 3),
-        f(frozen_material.eta, 1),
-        f(frozen_material.lambda, 1),
-        f(frozen_material.mu, 1),
-        f(cr_relaxed, 3),
-        f(cr_frozen, 3),
-        f(cr_frozen / csf, 3),
-        f(cr_frozen_navier, 3)
+        f(c.csr, 3),
+        f(c.csf, 3),
+        f(c.csf / c.csr, 3),
+        f(c.frozen_material.eta, 1),
+        f(c.frozen_material.lambda, 1),
+        f(c.frozen_material.mu, 1),
+        f(c.numbers.cr_relaxed, 3),
+        f(c.numbers.cr_frozen, 3),
+        f(c.numbers.cr_frozen / c.csf, 3),
+        f(c.numbers.cr_frozen_navier, 3)
     );
     let _ = writeln!(
         md,
-        "Windows at the {r} mm receiver: onset t_on = t_c − 1/f = {} µs; P window [0, t_on + r/c_S,frozen] = [0, {}] µs \
-         (before the fastest S can arrive); before reflections [0, t_on + (2(R − W) − r)/c_P] = [0, {}] µs, the earliest \
+        "Windows at the {r} mm receiver: onset c.numbers.t_on = t_c − 1/f = {} µs; P window [0, c.numbers.t_on + r/c_S,frozen] = [0, {}] µs \
+         (before the fastest S can arrive); before reflections [0, c.numbers.t_on + (2(R − W) − r)/c_P] = [0, {}] µs, the earliest \
          P that has reached the sponge (R − W = {} mm). Normalised L2 ‖u_LSM − u_FEM‖/‖u_FEM‖ of u_y at the paper's \
          d = {} mm and ζ = 0.06:\n",
-        f(t_on, 2),
-        f(t_p_end, 3),
-        f(t_end, 3),
+        f(c.numbers.t_on, 2),
+        f(c.numbers.t_p_end, 3),
+        f(c.numbers.t_end, 3),
         case.radius - case.sponge,
         case.d
     );
@@ -1047,20 +1163,20 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         (
             "classical, I = 1e8·I⁰ (frozen)",
             "Eqs. 66–67",
-            l2_classical_p,
-            l2_classical_all,
+            c.numbers.l2_classical_p,
+            c.numbers.l2_classical_all,
         ),
         (
             "classical, I = 1e8·I⁰ (frozen)",
             "frozen rotation",
-            l2_frozen_p,
-            l2_frozen_all,
+            c.numbers.l2_frozen_p,
+            c.numbers.l2_frozen_all,
         ),
         (
             "Table 2 I (relaxed)",
             "Eqs. 66–67",
-            l2_relaxed_p,
-            l2_relaxed_all,
+            c.numbers.l2_relaxed_p,
+            c.numbers.l2_relaxed_all,
         ),
     ] {
         let _ = writeln!(md, "| {lsm} | {fem} | {} | {} |", f(a, 4), f(b, 4));
@@ -1091,33 +1207,33 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
          continuum's c_R/c_S = {}, and the Table 2 rotation softens S further (Ω_r = {} rad/µs at this d). The FEM's \
          surface layer disperses differently. This is a property of the discretisations at kd_S = {}, not an error of \
          either.\n",
-        f(onset_fem, 4),
-        f(onset_classical, 4),
-        f(onset_classical - onset_fem, 4),
-        f(tol_onset, 4),
-        f(cp_lsm_f, 4),
-        f(cp_fem_f, 4),
-        f(l2_classical_p, 3),
-        f(cp / csf, 3),
-        f(poisson_2d(cp / csf), 3),
-        f(cp / csr, 3),
-        f(poisson_2d(cp / csr), 3),
-        f(l2_frozen_p, 3),
-        f(l2_relaxed_p, 3),
-        f(tol_p, 3),
-        f(dphase, 3),
-        f(kd_p, 3),
+        f(c.numbers.onset_fem, 4),
+        f(c.numbers.onset_classical, 4),
+        f(c.numbers.onset_classical - c.numbers.onset_fem, 4),
+        f(c.numbers.tol_onset, 4),
+        f(c.cp_lsm_f, 4),
+        f(c.cp_fem_f, 4),
+        f(c.numbers.l2_classical_p, 3),
+        f(cp / c.csf, 3),
+        f(poisson_2d(cp / c.csf), 3),
+        f(cp / c.csr, 3),
+        f(poisson_2d(cp / c.csr), 3),
+        f(c.numbers.l2_frozen_p, 3),
+        f(c.numbers.l2_relaxed_p, 3),
+        f(c.numbers.tol_p, 3),
+        f(c.dphase, 3),
+        f(c.kd_p, 3),
         finest.d,
-        f(t_p_end, 2),
-        f(t_end, 2),
-        f(delay_r, 3),
-        f(delay_r_theory, 3),
-        f(l2_classical_all, 3),
+        f(c.numbers.t_p_end, 2),
+        f(c.numbers.t_end, 2),
+        f(c.numbers.delay_r, 3),
+        f(c.numbers.delay_r_theory, 3),
+        f(c.numbers.l2_classical_all, 3),
         case.d,
-        f(l2_relaxed_all, 3),
-        f(cr_relaxed / csr, 3),
+        f(c.numbers.l2_relaxed_all, 3),
+        f(c.numbers.cr_relaxed / c.csr, 3),
         f(relaxed.params.omega_r(), 1),
-        f(omega / csr * p.d, 3)
+        f(c.omega / c.csr * p.d, 3)
     );
     let _ = writeln!(
         md,
@@ -1140,7 +1256,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         "| d (mm) | k_S d | vs frozen FEM: P window | before reflections | order | vs Eqs. 66–67 FEM: P window | before reflections | order | delay of the Eqs. 66–67 FEM (µs) |\n\
          |---|---|---|---|---|---|---|---|---|"
     );
-    for rr in &refine {
+    for rr in refine.iter() {
         let _ = writeln!(
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -1193,7 +1309,17 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
         }
     }
     md.push('\n');
+    md
+}
 
+/// The report rows of Figs. 13–14.
+fn report_rows(c: &FemComputation) -> Vec<ReportRow> {
+    let case = c.case;
+    let p = c.p;
+    let finest = &c.finest;
+    let refine = &c.numbers.refinement;
+    let cp = c.cp;
+    let (orders_frozen, orders_relaxed) = refinement_orders(refine);
     let row =
         |id: &str, quantity: &str, paper: &str, ours: f64, unit: &str, cause: String| ReportRow {
             id: id.into(),
@@ -1210,55 +1336,55 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             "fem_trace_l2_p_window",
             "Normalised L2 difference, classical LSM vs FEM, 10 mm u_y trace, P window",
             "\"generally consistent ... minor departures in amplitude\" (Fig. 14, no number)",
-            l2_classical_p,
+            c.numbers.l2_classical_p,
             "",
             format!(
                 "P window [0, {}] µs. The P arrival agrees (onsets {} and {} µs), but the surface P amplitude depends \
                  on c_P/c_S ({} frozen against {} relaxed in the FEM), so the classical LSM's P is about twice the FEM's.",
-                f(t_p_end, 3),
-                f(onset_classical, 4),
-                f(onset_fem, 4),
-                f(cp / csf, 3),
-                f(cp / csr, 3)
+                f(c.numbers.t_p_end, 3),
+                f(c.numbers.onset_classical, 4),
+                f(c.numbers.onset_fem, 4),
+                f(cp / c.csf, 3),
+                f(cp / c.csr, 3)
             ),
         ),
         row(
             "fem_trace_l2_p_window_relaxed",
             "Normalised L2 difference, relaxed LSM (Table 2 I) vs FEM, 10 mm u_y trace, P window",
             "— (not in the paper)",
-            l2_relaxed_p,
+            c.numbers.l2_relaxed_p,
             "",
             format!(
                 "Within the physics tolerance {} = Bloch P phase mismatch {} rad + surface boundary layer kd_P = {}.",
-                f(tol_p, 3),
-                f(dphase, 3),
-                f(kd_p, 3)
+                f(c.numbers.tol_p, 3),
+                f(c.dphase, 3),
+                f(c.kd_p, 3)
             ),
         ),
         row(
             "fem_p_onset_difference",
             "P onset at 10 mm, classical LSM minus FEM",
             "— (Fig. 14: the P arrivals coincide)",
-            onset_classical - onset_fem,
+            c.numbers.onset_classical - c.numbers.onset_fem,
             "µs",
             format!(
                 "Tolerance {} µs (one sample + the Bloch P travel-time mismatch): both have c_P = √((λ+2µ)/ρ).",
-                f(tol_onset, 4)
+                f(c.numbers.tol_onset, 4)
             ),
         ),
         row(
             "fem_rayleigh_delay",
             "Delay of the Eqs. 66-67 FEM's S/surface part behind the classical LSM's at 10 mm (cross-correlation, finest refinement level, ζ = 0)",
             "— (Fig. 14 shows no such offset)",
-            delay_r,
+            c.numbers.delay_r,
             "µs",
             format!(
                 "Continuum prediction r(1/c_R,relaxed − 1/c_R,frozen) = {} µs (c_R = {} against {} km/s, the frozen \
                  continuum's own surface wave): the FEM with Eqs. 66–67 is the relaxed medium, the I → ∞ lattice the \
                  frozen one. Measured at d = {} mm; at the paper's d the lattice's surface pulse is too dispersed.",
-                f(delay_r_theory, 3),
-                f(cr_relaxed, 3),
-                f(cr_frozen, 3),
+                f(c.numbers.delay_r_theory, 3),
+                f(c.numbers.cr_relaxed, 3),
+                f(c.numbers.cr_frozen, 3),
                 finest.d
             ),
         ),
@@ -1266,29 +1392,29 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             "fem_frozen_surface_wave_speed",
             "Surface-wave speed of the frozen-rotation continuum (the I → ∞ lattice's long-wave limit)",
             "— (not in the paper)",
-            cr_frozen,
+            c.numbers.cr_frozen,
             "km/s",
             format!(
                 "{}·c_S,frozen. Rayleigh's formula with (c_P, c_S,frozen) would give {} km/s: the frozen continuum's \
                  free-surface traction differs (null Lagrangian 2η det ∇u).",
-                f(cr_frozen / csf, 4),
-                f(cr_frozen_navier, 3)
+                f(c.numbers.cr_frozen / c.csf, 4),
+                f(c.numbers.cr_frozen_navier, 3)
             ),
         ),
         row(
             "fem_trace_l2_before_reflection",
             "Normalised L2 difference, classical LSM vs FEM (Eqs. 66-67), 10 mm u_y trace, before edge reflections",
             "\"generally consistent\" (Fig. 14, no number)",
-            l2_classical_all,
+            c.numbers.l2_classical_all,
             "",
             format!(
                 "Window [0, {}] µs. The FEM (Eqs. 66–67) has the relaxed c_S = {} km/s, the I → ∞ LSM the frozen {} km/s \
                  (×{}): the S and surface pulses are offset, so the difference is O(1) by physics, not by error; it does \
                  not fall on refinement (orders {}).",
-                f(t_end, 3),
-                f(csr, 3),
-                f(csf, 3),
-                f(csf / csr, 3),
+                f(c.numbers.t_end, 3),
+                f(c.csr, 3),
+                f(c.csf, 3),
+                f(c.csf / c.csr, 3),
                 orders_relaxed.join(", ")
             ),
         ),
@@ -1296,12 +1422,12 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             "fem_frozen_trace_l2_before_reflection",
             "Normalised L2 difference, classical LSM vs frozen-rotation FEM, 10 mm u_y trace, before edge reflections (paper's d, ζ = 0.06)",
             "— (not in the paper)",
-            l2_frozen_all,
+            c.numbers.l2_frozen_all,
             "",
             format!(
                 "The same continuum, discretised twice at kd_S = {}; P window {}. It falls on refinement (next rows).",
-                f(omega / csf * p.d, 3),
-                f(l2_frozen_p, 3)
+                f(c.omega / c.csf * p.d, 3),
+                f(c.numbers.l2_frozen_p, 3)
             ),
         ),
         row(
@@ -1344,12 +1470,12 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             "fem_trace_l2_relaxed_before_reflection",
             "Normalised L2 difference, relaxed LSM (Table 2 I) vs FEM, 10 mm u_y trace, before edge reflections",
             "— (not in the paper)",
-            l2_relaxed_all,
+            c.numbers.l2_relaxed_all,
             "",
             format!(
                 "Same long-wave speeds as the FEM; the remainder is the two discretisations' dispersion and surface \
                  layers at kd_P = {} (d = {} mm).",
-                f(kd_p, 3),
+                f(c.kd_p, 3),
                 case.d
             ),
         ),
@@ -1357,7 +1483,7 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             "fem_convergence_rate_p",
             "FEM observed convergence rate, standing P wave (finest pair)",
             "— (expected 2 for P1 + lumped mass + leapfrog)",
-            rate_p,
+            c.rate_p,
             "",
             "Second order as expected; the rate is from the two finest meshes.".into(),
         ),
@@ -1365,64 +1491,12 @@ pub fn fem_numbers(scale: Scale) -> Result<(StudyOutput, FemNumbers), ReproduceE
             "fem_convergence_rate_s",
             "FEM observed convergence rate, standing S wave (finest pair)",
             "— (expected 2 for P1 + lumped mass + leapfrog)",
-            rate_s,
+            c.rate_s,
             "",
             "Second order as expected; the rate is from the two finest meshes.".into(),
         ),
     ];
-    let out = StudyOutput {
-        tables: vec![
-            Table {
-                name: "fig13_fem_snapshot".into(),
-                csv: csv13,
-            },
-            Table {
-                name: "fig14_fem_trace".into(),
-                csv: csv14,
-            },
-            Table {
-                name: "fem_convergence".into(),
-                csv: csv_conv,
-            },
-            Table {
-                name: "fem_refinement".into(),
-                csv: csv_ref,
-            },
-            Table {
-                name: "fem_refinement_traces".into(),
-                csv: csv_fine,
-            },
-        ],
-        figures: vec![
-            NamedFigure {
-                name: "fig13_fem_snapshot".into(),
-                figure: fig13,
-                width: 1400,
-                height: 860,
-            },
-            NamedFigure {
-                name: "fig14_fem_trace".into(),
-                figure: fig14,
-                width: 1200,
-                height: 1700,
-            },
-            NamedFigure {
-                name: "fem_convergence".into(),
-                figure: fig_conv,
-                width: 1000,
-                height: 750,
-            },
-            NamedFigure {
-                name: "fem_refinement".into(),
-                figure: fig_ref,
-                width: 1200,
-                height: 1000,
-            },
-        ],
-        rows,
-        markdown: md,
-    };
-    Ok((out, numbers))
+    rows
 }
 
 /// Figs. 13–14: the classical LSM (and the relaxed one) against the P1 FEM on the same nodes,
@@ -1555,19 +1629,6 @@ mod tests {
         let get = |id: &str| out.rows.iter().find(|r| r.id == id).unwrap().ours;
         assert!((get("fig09_ratio_classical") - (3.2f64 / 1.6).sqrt()).abs() < 1e-9);
         assert!((get("fig09_ratio_micropolar") - (3.2f64 / 1.2).sqrt()).abs() < 1e-9);
-    }
-
-    #[test]
-    fn windows_and_metrics_behave() {
-        let t: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
-        let pulse =
-            |t0: f64| -> Vec<f64> { t.iter().map(|x| (-(x - t0).powi(2) / 0.02).exp()).collect() };
-        let (a, b) = (pulse(3.0), pulse(3.237));
-        let d = xcorr_delay(&t, &a, &b, 0.0, 9.99, 1.0).unwrap();
-        assert!((d - 0.237).abs() < 2e-3, "{d}");
-        assert!((normalised_l2(&t, &a, &a, 0.0, 10.0)).abs() < 1e-15);
-        let o = onset_time(&t, &a, 0.5).unwrap();
-        assert!((o - (3.0 - (0.02 * 2f64.ln()).sqrt())).abs() < 2e-3, "{o}");
     }
 
     /// Renders the quick figures to /tmp for looking at (`cargo test -- --ignored`).
