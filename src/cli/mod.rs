@@ -344,6 +344,14 @@ pub fn main() -> i32 {
             return code;
         }
     };
+    // The kernel's instruction set (docs/performance.md): the environment is read here only.
+    crate::sim::set_simd_limit(if std::env::var_os("MLSM_NO_SIMD").is_some() {
+        crate::sim::SimdLimit::Baseline
+    } else if std::env::var_os("MLSM_NO_AVX512").is_some() {
+        crate::sim::SimdLimit::Avx2
+    } else {
+        crate::sim::SimdLimit::Widest
+    });
     MemoryBudget::install(memory_budget(
         cli.max_memory,
         crate::io::mem_available_bytes(),

@@ -141,19 +141,46 @@ enum Simd {
     Avx512,
 }
 
+/// The widest instruction set the sweep may use: the CLI narrows it (`MLSM_NO_AVX512`,
+/// `MLSM_NO_SIMD`) for every simulation of the process; the default is the widest the CPU has.
+/// Results are the same bits on every path, so this only changes the speed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SimdLimit {
+    /// Baseline code only (SSE2 on x86-64).
+    Baseline,
+    /// At most AVX2 + FMA.
+    Avx2,
+    /// The widest the CPU supports (AVX-512F, else AVX2 + FMA, else baseline).
+    Widest,
+}
+
+static SIMD_LIMIT: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(2);
+
+/// Set the [`SimdLimit`] for simulations created from now on.
+pub fn set_simd_limit(limit: SimdLimit) {
+    let v = match limit {
+        SimdLimit::Baseline => 0,
+        SimdLimit::Avx2 => 1,
+        SimdLimit::Widest => 2,
+    };
+    SIMD_LIMIT.store(v, std::sync::atomic::Ordering::Relaxed);
+}
+
 fn detect_simd() -> Simd {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::env::var_os("MLSM_NO_SIMD").is_none() {
-            if std::env::var_os("MLSM_NO_AVX512").is_none()
-                && std::is_x86_feature_detected!("avx512f")
-                && std::is_x86_feature_detected!("fma")
-            {
-                return Simd::Avx512;
-            }
-            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
-                return Simd::Avx2;
-            }
+        let limit = SIMD_LIMIT.load(std::sync::atomic::Ordering::Relaxed);
+        if limit >= 2
+            && std::is_x86_feature_detected!("avx512f")
+            && std::is_x86_feature_detected!("fma")
+        {
+            return Simd::Avx512;
+        }
+        if limit >= 1
+            && std::is_x86_feature_detected!("avx2")
+            && std::is_x86_feature_detected!("fma")
+        {
+            return Simd::Avx2;
         }
     }
     Simd::Baseline
