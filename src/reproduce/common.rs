@@ -23,15 +23,14 @@
 //!   rotation at the source frequencies (Ω_r ≪ ω): Sec. 4 of the paper sets "the lattice node
 //!   inertia to a significant value" for it.
 
-use std::fmt::Write as _;
-
 use rayon::prelude::*;
 
 use super::{NamedFigure, ReportRow, ReproduceError, Scale};
 use crate::analysis::dispersion::{Branches, Wave};
 use crate::analysis::{analyze, Analysis};
 use crate::bloch::LatticeParams;
-use crate::config::{self, Setup};
+use crate::config::{self, Override, RawConfig, Setup, Value};
+use crate::error::ConfigError;
 use crate::plot::Figure;
 use crate::sim::run::RunOutput;
 
@@ -106,62 +105,74 @@ pub(super) struct Model {
 }
 
 impl Model {
-    pub(super) fn toml(&self) -> String {
-        let mut s = String::from("version = 1\n[lattice]\ndomain = \"half-disc\"\n");
-        let _ = writeln!(s, "spacing = {:?}\nradius = {:?}", self.d, self.radius);
-        match self.mass {
-            MassSpec::Mass(m) => writeln!(s, "mass = {m:?}"),
-            MassSpec::Density(r) => writeln!(s, "density = {r:?}"),
-        }
-        .ok();
-        match self.inertia {
-            InertiaSpec::Abs(i) => writeln!(s, "inertia = {i:?}"),
-            InertiaSpec::Ratio(r) => writeln!(s, "inertia_ratio = {r:?}"),
-        }
-        .ok();
-        let _ = writeln!(
-            s,
-            "normal_stiffness = {:?}\nstiffness_ratio = {:?}",
-            TABLE2.kn, self.xi
-        );
-        let _ = writeln!(
-            s,
-            "[boundary]\nedge = \"absorbing\"\nsponge_width = {:?}\nsponge_strength = 10.0",
-            self.sponge
-        );
-        let _ = writeln!(s, "[damping]\nzeta = {:?}", self.zeta);
-        let _ = writeln!(s, "[time]\nduration = {:?}", self.duration);
-        match self.dt {
-            Some(dt) => writeln!(s, "dt = {dt:?}"),
-            None => writeln!(s, "safety = 0.5"),
-        }
-        .ok();
-        let _ = writeln!(s, "sample_interval = {:?}", self.sample);
-        let _ = writeln!(
-            s,
-            "[source]\nwavelet = \"{}\"\nmode = \"displacement\"\namplitude = 0.001\n\
-             frequency = {:?}\nperiod = {:?}\ndelay = {:?}\nx = 0.0\ny = 0.0",
-            self.wavelet, self.freq, self.period, self.delay
-        );
-        s.push_str("[receivers]\n");
+    /// The model as a typed configuration: the parts every model shares ([`MODEL_BASE`])
+    /// with this model's values set as typed overrides.
+    pub(super) fn raw(&self, name: &str) -> Result<RawConfig, ConfigError> {
+        let num = |t: f64| toml::Value::Float(t);
+        let mut ov = vec![
+            Override::new("lattice.spacing", self.d)?,
+            Override::new("lattice.radius", self.radius)?,
+            match self.mass {
+                MassSpec::Mass(m) => Override::new("lattice.mass", m)?,
+                MassSpec::Density(r) => Override::new("lattice.density", r)?,
+            },
+            match self.inertia {
+                InertiaSpec::Abs(i) => Override::new("lattice.inertia", i)?,
+                InertiaSpec::Ratio(r) => Override::new("lattice.inertia_ratio", r)?,
+            },
+            Override::new("lattice.normal_stiffness", TABLE2.kn)?,
+            Override::new("lattice.stiffness_ratio", self.xi)?,
+            Override::new("boundary.sponge_width", self.sponge)?,
+            Override::new("damping.zeta", self.zeta)?,
+            Override::new("time.duration", self.duration)?,
+            match self.dt {
+                Some(dt) => Override::new("time.dt", dt)?,
+                None => Override::new("time.safety", 0.5)?,
+            },
+            Override::new("time.sample_interval", self.sample)?,
+            Override::new("source.wavelet", self.wavelet)?,
+            Override::new("source.frequency", self.freq)?,
+            Override::new("source.period", self.period)?,
+            Override::new("source.delay", self.delay)?,
+        ];
         if let Some((a, b, c)) = self.surface {
-            let _ = writeln!(
-                s,
-                "surface = {{ start = {a:?}, stop = {b:?}, step = {c:?} }}"
-            );
+            let mut t = toml::Table::new();
+            t.insert("start".into(), num(a));
+            t.insert("stop".into(), num(b));
+            t.insert("step".into(), num(c));
+            ov.push(Override::new("receivers.surface", Value::Toml(t.into()))?);
         }
-        s.push_str("points = [");
-        for (i, p) in self.points.iter().enumerate() {
-            if i > 0 {
-                s.push_str(", ");
-            }
-            let _ = write!(s, "[{:?}, {:?}]", p[0], p[1]);
-        }
-        s.push_str("]\n[output]\nsnapshots = []\nenergy_samples = 0\n");
-        s.push_str("[analysis]\nmin_distance = 1.0\n");
-        s
+        let points = self
+            .points
+            .iter()
+            .map(|p| toml::Value::Array(vec![num(p[0]), num(p[1])]))
+            .collect();
+        ov.push(Override::new(
+            "receivers.points",
+            Value::Toml(toml::Value::Array(points)),
+        )?);
+        config::parse_raw(MODEL_BASE, name, &ov)
     }
 }
+
+/// What every reproduction model shares; [`Model::raw`] adds the rest.
+const MODEL_BASE: &str = r#"version = 1
+[lattice]
+domain = "half-disc"
+[boundary]
+edge = "absorbing"
+sponge_strength = 10.0
+[source]
+mode = "displacement"
+amplitude = 0.001
+x = 0.0
+y = 0.0
+[output]
+snapshots = []
+energy_samples = 0
+[analysis]
+min_distance = 1.0
+"#;
 
 /// The paper model (module docs) with its Ricker as written, surface receivers 0, 5, 10 mm.
 pub(super) fn paper_model(scale: Scale) -> Model {
@@ -269,7 +280,10 @@ pub(super) fn run_all(study: &str, models: &[Model]) -> Result<Vec<Run>, Reprodu
         .enumerate()
         .map(|(i, m)| {
             let name = format!("{study} run {i}");
-            let setup = config::load(&m.toml(), &name, &[]).map_err(|e| fail(study, e))?;
+            let setup = m
+                .raw(&name)
+                .and_then(|raw| Setup::from_raw(&raw, &name))
+                .map_err(|e| fail(study, e))?;
             let out = setup.run(|_, _| {}).map_err(|e| fail(study, e))?;
             Ok(Run { setup, out })
         })
@@ -426,7 +440,8 @@ mod tests {
     fn models_validate() {
         for s in [Scale::Quick, Scale::Full] {
             for m in [paper_model(s), picking_model(s)] {
-                let setup = config::load(&m.toml(), "test", &[]).expect("valid model");
+                let raw = m.raw("test").expect("valid model");
+                let setup = Setup::from_raw(&raw, "test").expect("valid model");
                 assert!(setup.dt <= setup.dt_crit);
             }
         }

@@ -22,10 +22,11 @@ use crate::analysis::dispersion::{
     Branches, DispersionOptions, DispersionStudy, Eq32Outcome, Wave,
 };
 use crate::bloch::LatticeParams;
-use crate::config;
+use crate::config::{self, Override, RawConfig, Setup, Value};
+use crate::error::ConfigError;
 use crate::plot::{Axis, Figure, LegendPosition, LinePlot, LineStyle, Marker, Series, PALETTE};
 use crate::signal::Eq32Fit;
-use crate::study::run_study;
+use crate::study::dispersion;
 use crate::theory::CoupleStress;
 
 const STUDY: &str = "Fig. 15 dispersion";
@@ -42,31 +43,11 @@ fn err(e: impl std::fmt::Display) -> ReproduceError {
     }
 }
 
-/// The configuration and the frequencies (MHz) at a scale.
-fn plan(scale: Scale) -> (String, Vec<f64>) {
-    let lattice = match scale {
-        Scale::Full => "spacing = 0.08\nmass = 49.72\ninertia = 0.04".to_string(),
-        Scale::Quick => {
-            format!("spacing = 0.2\ndensity = 8970.0\ninertia_ratio = {TABLE2_INERTIA_RATIO:?}")
-        }
-    };
-    let freqs = match scale {
-        Scale::Full => vec![1.0, 1.5, 2.0, 2.5, 3.0, PAPER_OMEGA / TWO_PI, 3.5, 4.0],
-        Scale::Quick => vec![1.0, 1.25, 1.5, 1.75, 2.0],
-    };
-    let (c, s) = ((-60f64).to_radians().cos(), (-60f64).to_radians().sin());
-    let points: Vec<String> = (2..=12)
-        .map(|k| {
-            let r = 2.0 * k as f64;
-            format!("[{:?}, {:?}]", r * c, r * s)
-        })
-        .collect();
-    let text = format!(
-        r#"version = 1
+/// What the Sec. 5 model is at both scales; [`plan`] adds the lattice and the receivers.
+const MODEL_BASE: &str = r#"version = 1
 [lattice]
 domain = "half-disc"
 radius = 30.0
-{lattice}
 normal_stiffness = 77890.0
 stiffness_ratio = 0.2
 [boundary]
@@ -79,26 +60,52 @@ zeta = 0.0
 duration = 1.0
 safety = 0.5
 sample_interval = 0.02
-[receivers]
-points = [{}]
 [output]
 energy_samples = 0
-"#,
-        points.join(", ")
-    );
-    (text, freqs)
+"#;
+
+/// The configuration (the base with typed overrides) and the frequencies (MHz) at a scale.
+fn plan(scale: Scale, name: &str) -> Result<(RawConfig, Vec<f64>), ConfigError> {
+    let mut ov = match scale {
+        Scale::Full => vec![
+            Override::new("lattice.spacing", 0.08)?,
+            Override::new("lattice.mass", 49.72)?,
+            Override::new("lattice.inertia", 0.04)?,
+        ],
+        Scale::Quick => vec![
+            Override::new("lattice.spacing", 0.2)?,
+            Override::new("lattice.density", 8970.0)?,
+            Override::new("lattice.inertia_ratio", TABLE2_INERTIA_RATIO)?,
+        ],
+    };
+    let freqs = match scale {
+        Scale::Full => vec![1.0, 1.5, 2.0, 2.5, 3.0, PAPER_OMEGA / TWO_PI, 3.5, 4.0],
+        Scale::Quick => vec![1.0, 1.25, 1.5, 1.75, 2.0],
+    };
+    let (c, s) = ((-60f64).to_radians().cos(), (-60f64).to_radians().sin());
+    let points = (2..=12)
+        .map(|k| {
+            let r = 2.0 * k as f64;
+            toml::Value::Array(vec![toml::Value::Float(r * c), toml::Value::Float(r * s)])
+        })
+        .collect();
+    ov.push(Override::new(
+        "receivers.points",
+        Value::Toml(toml::Value::Array(points)),
+    )?);
+    Ok((config::parse_raw(MODEL_BASE, name, &ov)?, freqs))
 }
 
 /// Run the Sec. 5 study at a scale; also returns the model's lattice parameters.
 pub fn run(scale: Scale) -> Result<(DispersionStudy, LatticeParams), ReproduceError> {
-    let (text, freqs) = plan(scale);
     let name = "Fig. 15 dispersion model";
-    let params = config::load(&text, name, &[]).map_err(err)?.params;
+    let (raw, freqs) = plan(scale, name).map_err(err)?;
+    let params = Setup::from_raw(&raw, name).map_err(err)?.params;
     let options = DispersionOptions {
         freqs_mhz: freqs,
         ..DispersionOptions::default()
     };
-    let st = run_study(&text, name, &[], &options, &|_| {}).map_err(err)?;
+    let st = dispersion(&raw, name, &options, &|_| {}).map_err(err)?;
     Ok((st, params))
 }
 

@@ -42,7 +42,8 @@ use std::fmt::Write as _;
 use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
 use crate::analysis::dispersion::{Branches, Wave};
 use crate::bloch::LatticeParams;
-use crate::config::{self, Setup};
+use crate::config::{self, Override, Setup, Value};
+use crate::error::ConfigError;
 use crate::fem::{
     standing_wave_convergence, Continuum, ConvergenceRow, FemModel, Material, WaveMode,
 };
@@ -115,25 +116,39 @@ impl Sec4 {
     }
 
     fn setup(&self, inertia_ratio: f64, study: &str) -> Result<Setup, ReproduceError> {
-        let text = config::preset_text("paper-table2").map_err(|e| err(study, e))?;
+        let name = "preset paper-table2 (Sec. 4)";
+        let e = |e: ConfigError| err(study, e);
+        let text = config::preset_text("paper-table2").map_err(e)?;
         let dt = PAPER_DT * self.d / PAPER_D;
-        let ov = vec![
-            format!("lattice.spacing={:?}", self.d),
-            format!("lattice.radius={:?}", self.radius),
-            "lattice.density=8970.0".to_string(),
-            format!("lattice.inertia_ratio={inertia_ratio:?}"),
-            "boundary.edge=\"absorbing\"".to_string(),
-            format!("boundary.sponge_width={:?}", self.sponge),
-            format!("damping.zeta={:?}", self.zeta),
-            format!("time.dt={dt:?}"),
-            format!("time.duration={:?}", self.duration),
-            "time.sample_interval=0.01".to_string(),
-            format!("source.delay={SOURCE_DELAY_US:?}"),
-            format!("receivers.surface={{ start = {RECEIVER_MM:?}, stop = {RECEIVER_MM:?}, step = 1.0 }}"),
-            format!("output.snapshots=[{SNAPSHOT_US:?}]"),
-            "output.energy_samples=0".to_string(),
-        ];
-        config::load(text, "preset paper-table2 (Sec. 4)", &ov).map_err(|e| err(study, e))
+        let float = toml::Value::Float;
+        let mut surface = toml::Table::new();
+        surface.insert("start".into(), float(RECEIVER_MM));
+        surface.insert("stop".into(), float(RECEIVER_MM));
+        surface.insert("step".into(), float(1.0));
+        let ov = [
+            Override::new("lattice.spacing", self.d),
+            Override::new("lattice.radius", self.radius),
+            Override::new("lattice.density", 8970.0),
+            Override::new("lattice.inertia_ratio", inertia_ratio),
+            Override::new("boundary.edge", "absorbing"),
+            Override::new("boundary.sponge_width", self.sponge),
+            Override::new("damping.zeta", self.zeta),
+            Override::new("time.dt", dt),
+            Override::new("time.duration", self.duration),
+            Override::new("time.sample_interval", 0.01),
+            Override::new("source.delay", SOURCE_DELAY_US),
+            Override::new("receivers.surface", Value::Toml(surface.into())),
+            Override::new(
+                "output.snapshots",
+                Value::Toml(toml::Value::Array(vec![float(SNAPSHOT_US)])),
+            ),
+            Override::new("output.energy_samples", 0i64),
+        ]
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(e)?;
+        let raw = config::parse_raw(text, name, &ov).map_err(e)?;
+        Setup::from_raw(&raw, name).map_err(e)
     }
 }
 
