@@ -316,12 +316,10 @@ fn plot_scaling(csv_path: &std::path::Path, png: &std::path::Path) -> Result<()>
             }
         }
         if let (Some(c), Some(m)) = (c, m) {
-            // Sizes differ by a few nodes between the two kernels' node counts; pair them by
-            // order of size.
+            // The script writes mlsm's node count on both kernels' rows, so sizes pair by key.
             let pts: Vec<(f64, f64)> = m
                 .iter()
-                .zip(c.iter())
-                .map(|((&n, &rm), (_, &rc))| (n as f64, rm / rc))
+                .filter_map(|(n, &rm)| c.get(n).map(|&rc| (*n as f64, rm / rc)))
                 .collect();
             ratio = ratio.series(
                 Series::new(format!("{t} thread{}", if t == 1 { "" } else { "s" }), pts)
