@@ -14,6 +14,7 @@
 //! Units: k in 1/mm, Ω in rad/µs, speeds in km/s.
 
 mod branches;
+mod top;
 
 pub use branches::{Branches, Wave};
 
@@ -201,7 +202,8 @@ impl LatticeParams {
         // Reciprocal basis of a1 = d(1, 0), a2 = d(1/2, √3/2).
         let b1 = (two_pi / d, -two_pi / (d * 3f64.sqrt()));
         let b2 = (0.0, 2.0 * two_pi / (d * 3f64.sqrt()));
-        let top = |kx: f64, ky: f64| self.frequencies(kx, ky)[2];
+        // The top root alone (bloch::top), not the full eigenproblem: the same value to rounding.
+        let top = |kx: f64, ky: f64| self.top_omega_sq(kx, ky).sqrt();
         let n = 48;
         // The grid's rows in parallel, collected in order: the same numbers for any thread count.
         let mut cands: Vec<(f64, f64, f64)> = (0..n)

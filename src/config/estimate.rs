@@ -80,13 +80,12 @@ fn whole<S: serde::Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
 
 /// Relative tolerance of `Lattice::new` when it decides row and column counts.
 const INSIDE_TOL: f64 = 1e-9;
-/// Spare values before each `sim::field::Field` (4 KiB / 8).
+/// Spare values of each `sim::field::Field` in its arena (one 4 KiB page / 8, for the stagger).
 const FIELD_PAD: f64 = 512.0;
 /// State and coefficient fields of a `Simulation` (u, θ, v, ω, next u, θ; Δt/m, Δt/I, decay).
 const FIELDS: f64 = 12.0;
 
-/// Previous-velocity copies of the energy pass: `sim::run::execute` takes its first step
-/// with energy (step 0 is a multiple of any sampling interval), so every run has them.
+/// Previous-velocity copies of the energy pass (only runs that sample energy have them).
 const PREVIOUS_VELOCITIES: f64 = 3.0;
 
 impl Estimate {
@@ -111,10 +110,15 @@ impl Estimate {
             Domain::Periodic { nx, ny } => (nx as f64, ny as f64, nx as f64 * ny as f64),
         };
         let grid_points = (nx + 2.0) * (ny + 2.0);
-        let lattice_bytes = 2.0 * (2.0 * grid_points + 8.0 * nodes)
-            + 16.0 * grid_points
-            + FIELDS * 8.0 * (grid_points + FIELD_PAD)
-            + PREVIOUS_VELOCITIES * 8.0 * grid_points;
+        // One lattice (mask, exists, node list), shared by the set-up and the run; the
+        // uniform masses and inertias are scalars, not per-node arrays.
+        let energy = if raw.output.energy_samples > 0 {
+            PREVIOUS_VELOCITIES * 8.0 * grid_points
+        } else {
+            0.0
+        };
+        let lattice_bytes =
+            (2.0 * grid_points + 8.0 * nodes) + FIELDS * 8.0 * (grid_points + FIELD_PAD) + energy;
 
         let receivers = surface_receivers(raw) + raw.receivers.points.len() as f64;
         let samples = (steps / sample_every.max(1)) as f64 + 1.0;

@@ -21,6 +21,8 @@ pub use dakota::DriverSettings;
 pub use overrides::{Key, Override, Value, ALTERNATIVE_KEYS, SECTIONS};
 pub use raw::*;
 
+use std::sync::Arc;
+
 use crate::analysis::{AnalysisInput, AnalysisSettings};
 use crate::bloch::LatticeParams;
 use crate::error::{ConfigError, PhysicalFailure};
@@ -28,7 +30,7 @@ use crate::fem::{execute_fem, Continuum, FemError};
 use crate::lattice::{Domain, EdgeCondition, Lattice, SQRT3_2};
 use crate::sim::record::RecordPlan;
 use crate::sim::run::{execute, RunOutput};
-use crate::sim::{ModelSpec, Source, SourceMode, Wavelet};
+use crate::sim::{ModelSpec, PerNode, Source, SourceMode, Wavelet};
 
 /// Embedded presets: (name, commented TOML).
 pub const PRESETS: &[(&str, &str)] = &[
@@ -103,7 +105,7 @@ pub use crate::sim::run::Receiver;
 #[derive(Debug, Clone)]
 pub struct Setup {
     pub params: LatticeParams,
-    pub lattice: Lattice,
+    pub lattice: Arc<Lattice>,
     pub edge: EdgeCondition,
     pub zeta: f64,
     /// Δt (µs).
@@ -545,7 +547,7 @@ impl Setup {
         check_sections(raw, source_name)?;
         Ok(Setup {
             params,
-            lattice,
+            lattice: Arc::new(lattice),
             edge,
             zeta,
             dt,
@@ -567,13 +569,12 @@ impl Setup {
 
     /// The model for the simulator (uniform masses and inertias).
     pub fn model(&self) -> ModelSpec {
-        let n = self.lattice.exists.len();
         ModelSpec {
-            lattice: self.lattice.clone(),
+            lattice: Arc::clone(&self.lattice),
             kn: self.params.kn,
             ks: self.params.ks,
-            mass: vec![self.params.mass; n],
-            inertia: vec![self.params.inertia; n],
+            mass: PerNode::Uniform(self.params.mass),
+            inertia: PerNode::Uniform(self.params.inertia),
             edge: self.edge,
             zeta: self.zeta,
             dt: self.dt,

@@ -2,6 +2,8 @@
 //! lumped masses, the stability bound and the Bloch (dispersion) analysis of the interior
 //! stencil.
 
+use std::sync::Arc;
+
 use nalgebra::{Complex, Matrix2};
 
 use super::element::{
@@ -22,7 +24,7 @@ type C64 = Complex<f64>;
 /// its six neighbours, read through the same padded offsets as the lattice spring kernel.
 #[derive(Debug, Clone)]
 pub struct FemModel {
-    pub(crate) lattice: Lattice,
+    pub(crate) lattice: Arc<Lattice>,
     /// Spacing d (mm) and the node mass m of a full cell (mg).
     d: f64,
     cell_mass: f64,
@@ -55,10 +57,11 @@ impl FemModel {
     /// `continuum` chooses the material: Eqs. 66–67 alone, or with the frozen-rotation
     /// modulus η = √3 Ks/2 ([`Continuum`]).
     pub fn new(
-        lattice: Lattice,
+        lattice: impl Into<Arc<Lattice>>,
         params: &LatticeParams,
         continuum: Continuum,
     ) -> Result<FemModel, FemError> {
+        let lattice = lattice.into();
         let check = |name: &'static str, v: f64, ok: bool, allowed: &'static str| {
             if v.is_finite() && ok {
                 Ok(())

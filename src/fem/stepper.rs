@@ -19,7 +19,7 @@ use rayon::prelude::*;
 use super::{FemError, FemModel};
 use crate::lattice::{EdgeCondition, Lattice};
 use crate::sim::record::{initial_displacement, step_factors};
-use crate::sim::{EnergySample, Source, SourceMode};
+use crate::sim::{EnergySample, PerNodeRef, Source, SourceMode};
 
 /// Rows handled by one parallel task. Results do not depend on it.
 const ROWS_PER_TASK: usize = 4;
@@ -112,7 +112,14 @@ impl FemSimulation {
         let total = lat.exists.len();
         let mut dtm = vec![0.0; total];
         let mut decay = vec![1.0; total];
-        step_factors(lat, edge, dt, &[&model.mass], &mut [&mut dtm], &mut decay);
+        step_factors(
+            lat,
+            edge,
+            dt,
+            &[PerNodeRef::Values(&model.mass)],
+            &mut [&mut dtm],
+            &mut decay,
+        );
         let mut row_nodes = Vec::with_capacity(lat.ny);
         let mut k = 0;
         for j in 0..lat.ny {

@@ -142,10 +142,20 @@ impl Lattice {
             surface_row,
             domain: domain.clone(),
         };
+        lat.nodes.reserve(nx * ny);
+        // Row by row, with the positions of `position` (the same expressions, so the same bits)
+        // and the neighbour offsets of the row's shift: no index division per node.
+        let row_spacing = lat.row_spacing();
         for j in 0..ny {
+            let shift = if lat.row_shifted(j as isize) {
+                0.5 * d
+            } else {
+                0.0
+            };
+            let y = y0 + j as f64 * row_spacing;
             for i in 0..nx {
                 let p = lat.index(i, j);
-                let (x, y) = lat.position(p);
+                let x = x0 + i as f64 * d + shift;
                 let inside = match domain {
                     Domain::HalfDisc { radius } => {
                         x * x + y * y <= radius * radius * (1.0 + INSIDE_TOL)
@@ -160,15 +170,22 @@ impl Lattice {
                 }
             }
         }
-        for k in 0..lat.nodes.len() {
-            let p = lat.nodes[k];
-            let mut m = 0u8;
-            for b in 0..6 {
-                if lat.periodic || lat.exists[lat.neighbour(p, b)] {
-                    m |= 1 << b;
+        // Bond b is present where the neighbour in direction b exists: per row, six shifted
+        // copies of `exists` or'ed together, branch-free (the compiler vectorises it).
+        let offsets = [lat.offsets(false), lat.offsets(true)];
+        for j in 0..ny {
+            let off = &offsets[lat.row_shifted(j as isize) as usize];
+            let first = lat.index(0, j);
+            let ex = &lat.exists;
+            let shifted = off.map(|o| &ex[(first as isize + o) as usize..][..nx]);
+            let own = &ex[first..first + nx];
+            for (i, m) in lat.mask[first..first + nx].iter_mut().enumerate() {
+                let mut bits = 0u8;
+                for (b, row) in shifted.iter().enumerate() {
+                    bits |= ((row[i] || lat.periodic) as u8) << b;
                 }
+                *m = bits * own[i] as u8;
             }
-            lat.mask[p] = m;
         }
         lat
     }
@@ -211,6 +228,27 @@ impl Lattice {
             self.x0 + i as f64 * self.d + shift,
             self.y0 + j as f64 * self.row_spacing(),
         )
+    }
+
+    /// Every node with its position (mm), in index order: the values of [`Lattice::position`],
+    /// row by row without an index division per node.
+    pub fn nodes_with_positions(&self) -> impl Iterator<Item = (usize, f64, f64)> + '_ {
+        (0..self.ny).flat_map(move |j| self.row_nodes(j))
+    }
+
+    /// The nodes of row `j` (0 ≤ j < ny) with their positions, as [`Lattice::nodes_with_positions`].
+    pub fn row_nodes(&self, j: usize) -> impl Iterator<Item = (usize, f64, f64)> + '_ {
+        let shift = if self.row_shifted(j as isize) {
+            0.5 * self.d
+        } else {
+            0.0
+        };
+        let y = self.y0 + j as f64 * self.row_spacing();
+        let first = self.index(0, j);
+        (0..self.nx).filter_map(move |i| {
+            let p = first + i;
+            self.exists[p].then_some((p, self.x0 + i as f64 * self.d + shift, y))
+        })
     }
 
     /// Offsets (in padded index units) to the six neighbours of a node in a row of the given
@@ -350,6 +388,60 @@ impl Lattice {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The row-wise construction agrees with the per-node definitions: a node exists exactly
+    /// where its `position` is inside the domain, and bond b is present exactly where
+    /// `neighbour(p, b)` exists.
+    #[test]
+    fn construction_matches_position_and_neighbour() {
+        for domain in [
+            Domain::HalfDisc { radius: 3.3 },
+            Domain::Rectangle {
+                width: 2.0,
+                height: 1.3,
+            },
+            Domain::Periodic { nx: 6, ny: 4 },
+        ] {
+            let lat = Lattice::new(0.1, domain.clone());
+            for j in 0..lat.ny {
+                for i in 0..lat.nx {
+                    let p = lat.index(i, j);
+                    let (x, y) = lat.position(p);
+                    let inside = match domain {
+                        Domain::HalfDisc { radius } => {
+                            x * x + y * y <= radius * radius * (1.0 + INSIDE_TOL)
+                                && x.abs() <= radius * (1.0 + INSIDE_TOL)
+                        }
+                        Domain::Rectangle { width, .. } => {
+                            x.abs() <= 0.5 * width * (1.0 + INSIDE_TOL)
+                        }
+                        Domain::Periodic { .. } => true,
+                    };
+                    assert_eq!(lat.exists[p], inside, "{domain:?} ({i}, {j})");
+                }
+            }
+            assert!(lat.nodes.windows(2).all(|w| w[0] < w[1]));
+            let listed: Vec<(usize, f64, f64)> = lat.nodes_with_positions().collect();
+            assert_eq!(listed.len(), lat.nodes.len());
+            for (&p, &(q, x, y)) in lat.nodes.iter().zip(&listed) {
+                let (px, py) = lat.position(p);
+                assert_eq!(
+                    (p, x.to_bits(), y.to_bits()),
+                    (q, px.to_bits(), py.to_bits())
+                );
+            }
+            for &p in &lat.nodes {
+                for b in 0..6 {
+                    let want = lat.periodic || lat.exists[lat.neighbour(p, b)];
+                    assert_eq!(
+                        lat.mask[p] >> b & 1 == 1,
+                        want,
+                        "{domain:?} node {p} bond {b}"
+                    );
+                }
+            }
+        }
+    }
 
     #[test]
     fn half_disc_counts_and_neighbour_distances() {

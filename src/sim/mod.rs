@@ -17,6 +17,8 @@ pub mod record;
 pub mod run;
 pub mod source;
 
+use std::sync::Arc;
+
 use rayon::prelude::*;
 
 use crate::lattice::{EdgeCondition, Lattice, DIRECTIONS, FULL_MASK};
@@ -27,15 +29,16 @@ pub use source::{Source, SourceMode, Wavelet};
 /// Everything that defines a run, in model units. Built by the config layer after validation.
 #[derive(Debug, Clone)]
 pub struct ModelSpec {
-    pub lattice: Lattice,
+    /// Shared with the [`crate::config::Setup`] it came from (a run does not copy it).
+    pub lattice: Arc<Lattice>,
     /// Normal stiffness Kn (kN/mm).
     pub kn: f64,
     /// Shear stiffness Ks (kN/mm).
     pub ks: f64,
-    /// Mass per padded index (mg); only entries of existing nodes are read.
-    pub mass: Vec<f64>,
-    /// Rotational inertia per padded index (mg·mm²).
-    pub inertia: Vec<f64>,
+    /// Node mass m (mg); per padded index, only entries of existing nodes are read.
+    pub mass: PerNode,
+    /// Rotational inertia I (mg·mm²), like `mass`.
+    pub inertia: PerNode,
     pub edge: EdgeCondition,
     /// Cundall damping ζ ∈ [0, 1] (Eq. 57).
     pub zeta: f64,
@@ -45,6 +48,51 @@ pub struct ModelSpec {
     /// Ω_max (rad/µs) the run reports, with Δt_cr = 2/Ω_max: for uniform parameters the
     /// infinite lattice's ([`crate::bloch::LatticeParams::omega_max`]).
     pub omega_max: f64,
+}
+
+/// A per-node quantity: one value at every node (the uniform lattice, with no per-node
+/// array to build), or a value per padded index.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PerNode {
+    Uniform(f64),
+    Values(Vec<f64>),
+}
+
+impl PerNode {
+    /// The value at padded index `p`.
+    #[inline]
+    pub fn at(&self, p: usize) -> f64 {
+        match self {
+            PerNode::Uniform(v) => *v,
+            PerNode::Values(v) => v[p],
+        }
+    }
+
+    /// A borrowed view, as [`record::step_factors`] takes it.
+    pub fn view(&self) -> PerNodeRef<'_> {
+        match self {
+            PerNode::Uniform(v) => PerNodeRef::Uniform(*v),
+            PerNode::Values(v) => PerNodeRef::Values(v),
+        }
+    }
+}
+
+/// A borrowed [`PerNode`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum PerNodeRef<'a> {
+    Uniform(f64),
+    Values(&'a [f64]),
+}
+
+impl PerNodeRef<'_> {
+    /// The value at padded index `p`.
+    #[inline]
+    pub fn at(&self, p: usize) -> f64 {
+        match self {
+            PerNodeRef::Uniform(v) => *v,
+            PerNodeRef::Values(v) => v[p],
+        }
+    }
 }
 
 /// Which damping kernel a run uses.
@@ -103,10 +151,10 @@ impl EnergySums {
 
 /// A running simulation.
 pub struct Simulation {
-    pub lattice: Lattice,
+    pub lattice: Arc<Lattice>,
     consts: KernelConsts,
-    mass: Vec<f64>,
-    inertia: Vec<f64>,
+    mass: PerNode,
+    inertia: PerNode,
     dtm: Field,
     dti: Field,
     decay: Field,
@@ -195,14 +243,16 @@ impl Simulation {
         let lat = spec.lattice;
         let total = lat.exists.len();
         let dt = spec.dt;
-        let mut dtm = Field::filled(total, 0.0, 9);
-        let mut dti = Field::filled(total, 0.0, 10);
-        let mut decay = Field::filled(total, 1.0, 11);
+        // One arena (sim::field): slots 0–8 the state, 9–11 the coefficients; decay starts at 1.
+        let mut fills = [0.0; 12];
+        fills[11] = 1.0;
+        let [ux, uy, th, vx, vy, w, nx, ny, nt, mut dtm, mut dti, mut decay]: [Field; 12] =
+            Field::set(total, &fills).try_into().expect("twelve fields");
         record::step_factors(
             &lat,
             spec.edge,
             dt,
-            &[&spec.mass, &spec.inertia],
+            &[spec.mass.view(), spec.inertia.view()],
             &mut [&mut dtm, &mut dti],
             &mut decay,
         );
@@ -265,15 +315,15 @@ impl Simulation {
             offsets,
             source: spec.source,
             damping_kernel: DampingKernel::Auto,
-            ux: Field::filled(total, 0.0, 0),
-            uy: Field::filled(total, 0.0, 1),
-            th: Field::filled(total, 0.0, 2),
-            vx: Field::filled(total, 0.0, 3),
-            vy: Field::filled(total, 0.0, 4),
-            w: Field::filled(total, 0.0, 5),
-            nx: Field::filled(total, 0.0, 6),
-            ny: Field::filled(total, 0.0, 7),
-            nt: Field::filled(total, 0.0, 8),
+            ux,
+            uy,
+            th,
+            vx,
+            vy,
+            w,
+            nx,
+            ny,
+            nt,
             prev_v: [Vec::new(), Vec::new(), Vec::new()],
             step: 0,
             simd: detect_simd(),
@@ -517,7 +567,7 @@ impl Simulation {
                         e.cross += 0.5 * (kn * una * unb + ks * usa * usb);
                     }
                     if let Some(prev) = prev_v {
-                        let (m, i) = (self.mass[p], self.inertia[p]);
+                        let (m, i) = (self.mass.at(p), self.inertia.at(p));
                         let (vx, vy, w) = (self.vx[p], self.vy[p], self.w[p]);
                         let sx = 0.5 * (prev[0][p] + vx);
                         let sy = 0.5 * (prev[1][p] + vy);

@@ -10,8 +10,10 @@
 
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use super::run::{Receiver, RunOutput, RunStats, Snapshot, Traces};
-use super::{EnergySample, Source, SourceMode};
+use super::{EnergySample, PerNodeRef, Source, SourceMode};
 use crate::lattice::{EdgeCondition, Lattice};
 
 /// What a run records, in steps of its Δt.
@@ -166,7 +168,7 @@ fn record_on_worker<S: Stepper>(
     let t_loop = Instant::now();
     let report_every = (steps / 200).max(1);
     for n in 0..steps {
-        if n % energy_every == 0 {
+        if plan.energy_samples > 0 && n % energy_every == 0 {
             energy.push(sim.step_with_energy());
         } else {
             sim.step();
@@ -209,25 +211,46 @@ pub fn step_factors(
     lat: &Lattice,
     edge: EdgeCondition,
     dt: f64,
-    masses: &[&[f64]],
+    masses: &[PerNodeRef],
     dt_over: &mut [&mut [f64]],
     decay: &mut [f64],
 ) {
-    for &p in &lat.nodes {
-        for (m, out) in masses.iter().zip(dt_over.iter_mut()) {
-            if m[p] > 0.0 {
-                out[p] = dt / m[p];
+    for (m, out) in masses.iter().zip(dt_over.iter_mut()) {
+        match *m {
+            PerNodeRef::Uniform(m) => {
+                if m > 0.0 {
+                    let q = dt / m;
+                    for &p in &lat.nodes {
+                        out[p] = q;
+                    }
+                }
             }
-        }
-        if let EdgeCondition::Absorbing { width, strength } = edge {
-            let (x, y) = lat.position(p);
-            if let Some(delta) = lat.distance_to_outer_edge(x, y) {
-                if delta < width {
-                    let r = 1.0 - delta.max(0.0) / width;
-                    decay[p] = (-strength * r * r * dt).exp();
+            PerNodeRef::Values(v) => {
+                for &p in &lat.nodes {
+                    if v[p] > 0.0 {
+                        out[p] = dt / v[p];
+                    }
                 }
             }
         }
+    }
+    if let EdgeCondition::Absorbing { width, strength } = edge {
+        // Rows in parallel (an exp per sponge node is most of the set-up); each row writes
+        // only its own slots, so the values do not depend on the thread count.
+        let s = lat.stride;
+        decay[s..s * (lat.ny + 1)]
+            .par_chunks_mut(s)
+            .enumerate()
+            .for_each(|(j, row)| {
+                for (p, x, y) in lat.row_nodes(j) {
+                    if let Some(delta) = lat.distance_to_outer_edge(x, y) {
+                        if delta < width {
+                            let r = 1.0 - delta.max(0.0) / width;
+                            row[p - (j + 1) * s] = (-strength * r * r * dt).exp();
+                        }
+                    }
+                }
+            });
     }
     if edge == EdgeCondition::Fixed {
         for p in lat.outer_boundary() {

@@ -26,11 +26,11 @@ fn spec(domain: Domain, edge: EdgeCondition, dt: f64, zeta: f64) -> ModelSpec {
     let lattice = Lattice::new(D, domain);
     let n = lattice.exists.len();
     ModelSpec {
-        lattice,
+        lattice: lattice.into(),
         kn: KN,
         ks: KS,
-        mass: vec![M; n],
-        inertia: vec![I; n],
+        mass: PerNode::Values(vec![M; n]),
+        inertia: PerNode::Values(vec![I; n]),
         edge,
         zeta,
         dt,
