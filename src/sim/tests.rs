@@ -333,6 +333,40 @@ fn results_do_not_depend_on_threads_or_simd() {
     }
 }
 
+/// The uniform lattice's scalar mass and inertia give the same bits as per-node arrays of the
+/// same values (the config layer builds the former, the FEM and tests the latter).
+#[test]
+fn uniform_mass_and_inertia_equal_per_node_arrays() {
+    let per_node = spec(
+        Domain::HalfDisc { radius: 2.0 },
+        EdgeCondition::Absorbing {
+            width: 0.5,
+            strength: 5.0,
+        },
+        0.01,
+        0.12,
+    );
+    let mut uniform = per_node.clone();
+    (uniform.mass, uniform.inertia) = (PerNode::Uniform(M), PerNode::Uniform(I));
+    let run = |mut sp: ModelSpec| {
+        sp.source = Some(paper_source(&sp.lattice));
+        let mut sim = Simulation::new(sp);
+        for _ in 0..200 {
+            sim.step();
+        }
+        let e = sim.step_with_energy();
+        let mut bits: Vec<u64> = [&sim.ux, &sim.uy, &sim.th, &sim.vx, &sim.vy, &sim.w]
+            .iter()
+            .flat_map(|a| a.iter().map(|v| v.to_bits()))
+            .collect();
+        bits.extend([e.total.to_bits(), e.shadow.to_bits()]);
+        bits
+    };
+    let (a, b) = (run(per_node), run(uniform));
+    assert!(a == b);
+    assert!(a.iter().any(|&v| f64::from_bits(v) != 0.0), "nothing moved");
+}
+
 /// A point force changes the total momentum by exactly its impulse Σ F(t_n) Δt: the internal
 /// bond forces cancel pairwise (each bond is computed from both ends with the same arithmetic,
 /// so only rounding remains). Free edges, undamped.
