@@ -479,4 +479,35 @@ mod tests {
             }
         }
     }
+
+    /// The static (long-wave) Poisson ratio (1 − ξ)/(3 + ξ) relaxed and (1 − 5ξ)/(3 + ξ)
+    /// frozen (`theory::static_poisson`) is Eq. 75 of the exact k → 0 slopes, for several ξ
+    /// and directions, including the calibrated lattice's ξ ≈ 0.108 at I ≈ 14·I⁰.
+    #[test]
+    fn static_poisson_is_eq75_of_the_bloch_slopes() {
+        use crate::theory::{static_poisson, RotationLimit};
+        for (xi, i_ratio) in [
+            (0.0, 1.0),
+            (0.10807433018, 14.02),
+            (0.2, 1.0056),
+            (0.45, 3.0),
+        ] {
+            let mut p = table2();
+            p.ks = xi * p.kn;
+            p.inertia = i_ratio * p.reference_inertia();
+            for deg in [0.0f64, 15.0, 30.0] {
+                let lw = p.long_wave(deg.to_radians());
+                let nu = |cs: f64| 1.0 - 2.0 * (cs / lw.c_p).powi(2);
+                let (r, f) = (
+                    static_poisson(xi, RotationLimit::Relaxed).unwrap(),
+                    static_poisson(xi, RotationLimit::Frozen).unwrap(),
+                );
+                assert!((nu(lw.c_s_relaxed) - r).abs() < 1e-9, "ξ {xi} {deg}°: {r}");
+                assert!((nu(lw.c_s_frozen) - f).abs() < 1e-9, "ξ {xi} {deg}°: {f}");
+            }
+        }
+        // The calibrated (Dakota) point: 0.287 relaxed, below 1/3 and far from Eq. 75 of 1.93.
+        let nu = static_poisson(0.10807433018, RotationLimit::Relaxed).unwrap();
+        assert!((nu - 0.287).abs() < 5e-4, "{nu}");
+    }
 }

@@ -18,10 +18,12 @@ use crate::io::write_atomic;
 use crate::plot::{render_png, render_svg};
 use crate::reproduce::history::{self, HistoryInput, Solver, SolverRun, TextFile};
 use crate::reproduce::report::{self, ReportMeta, StudyResult};
-use crate::reproduce::{studies, ReproduceError, Scale, StudyOutput};
+use crate::reproduce::{calib_band, studies, ReproduceError, Scale, StudyOutput};
 
 /// Name of the calibration-history study for `--only`.
 const HISTORY: &str = "calibration";
+/// Name of the calibrated-lattice band study for `--only` (reads the same runs' files).
+const CALIB_BAND: &str = "calib_band";
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
@@ -78,14 +80,22 @@ fn read_opt(path: &Option<PathBuf>, what: &str) -> Result<Option<TextFile>> {
     path.as_ref().map(|p| read(p, what)).transpose()
 }
 
-/// I⁰ of the deck's base model: the `--config FILE` of its analysis driver, next to the deck.
-fn reference_inertia(deck_path: &Path, deck_text: &str) -> Option<f64> {
+/// The deck's base configuration: the `--config FILE` of its analysis driver, next to the deck.
+fn base_config(deck_path: &Path, deck_text: &str) -> Option<TextFile> {
     let deck = crate::dakota::deck::parse_deck(deck_text).ok()?;
     let words = crate::calibrate::split_driver(deck.interface.analysis_drivers.first()?).ok()?;
     let i = words.iter().position(|w| w == "--config")?;
     let base = deck_path.parent()?.join(words.get(i + 1)?);
     let text = std::fs::read_to_string(&base).ok()?;
-    let setup = crate::config::load(&text, &base.display().to_string(), &[]).ok()?;
+    Some(TextFile {
+        name: base.display().to_string(),
+        text,
+    })
+}
+
+/// I⁰ of the deck's base model.
+fn reference_inertia(base: &TextFile) -> Option<f64> {
+    let setup = crate::config::load(&base.text, &base.name, &[]).ok()?;
     Some(setup.params.reference_inertia())
 }
 
@@ -124,11 +134,16 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             println!("{:<10} {}", s.name, s.title);
         }
         println!("{HISTORY:<10} Calibration history (Fig. 12 analogue; needs the calibration runs' files)");
+        println!("{CALIB_BAND:<10} The calibrated lattices across the band, stop band, static constants (needs the runs' files)");
         return Ok(());
     }
     for o in &a.only {
-        if o != HISTORY && !all.iter().any(|s| s.name == o) {
-            let names: Vec<&str> = all.iter().map(|s| s.name).chain([HISTORY]).collect();
+        if o != HISTORY && o != CALIB_BAND && !all.iter().any(|s| s.name == o) {
+            let names: Vec<&str> = all
+                .iter()
+                .map(|s| s.name)
+                .chain([HISTORY, CALIB_BAND])
+                .collect();
             return Err(InputError(format!(
                 "--only {o}: no such study; available: {}",
                 names.join(", ")
@@ -141,7 +156,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create the output directory {}", a.out.display()))?;
     // Read every input before the long runs, so a missing file fails at once.
-    let history_input = if selected(HISTORY) {
+    let history_input = if selected(HISTORY) || selected(CALIB_BAND) {
         let dak = read_opt(&a.dakota_tabular, "Dakota tabular file")?;
         let bui = read_opt(&a.builtin_tabular, "built-in tabular file")?;
         if dak.is_none() && bui.is_none() {
@@ -151,7 +166,8 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 InputError("--deck is required with --dakota-tabular / --builtin-tabular".into())
             })?;
             let deck = read(&deck_path, "calibration deck")?;
-            let i0 = reference_inertia(&deck_path, &deck.text);
+            let base = base_config(&deck_path, &deck.text);
+            let i0 = base.as_ref().and_then(reference_inertia);
             let mut runs = Vec::new();
             if let Some(t) = dak {
                 runs.push(SolverRun {
@@ -181,6 +197,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
                 reference_inertia: i0,
                 runs,
                 dakota_absent: a.dakota_absent.clone(),
+                base_config: base,
             })
         }
     } else {
@@ -188,7 +205,12 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     };
     let t_all = Instant::now();
     let chosen: Vec<_> = all.iter().filter(|s| selected(s.name)).collect();
-    let n = chosen.len() + usize::from(history_input.is_some());
+    let n = chosen.len()
+        + if history_input.is_some() {
+            [HISTORY, CALIB_BAND].iter().filter(|s| selected(s)).count()
+        } else {
+            0
+        };
     let mut results = Vec::new();
     let mut skipped = Vec::new();
     for (k, s) in chosen.iter().enumerate() {
@@ -247,27 +269,47 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         }
         None => "no calibration was run (no tabular file given to `mlsm reproduce`)".to_string(),
     };
-    if let Some(h) = &history_input {
+    // A malformed input file is bad input (exit code 2), named by the error.
+    let input_error = |study: &str, e: ReproduceError| match e {
+        ReproduceError::Input { .. } => anyhow::Error::from(InputError(e.to_string())),
+        e => anyhow::Error::from(e).context(format!("study {study}")),
+    };
+    let history_studies: [(&str, &str); 2] = [
+        (HISTORY, "Calibration history (the analogue of Fig. 12)"),
+        (
+            CALIB_BAND,
+            "The calibrated lattice across the band: c_P/c_S(f), stop band, static constants",
+        ),
+    ];
+    let mut done = chosen.len();
+    for (name, title) in history_studies {
+        if !selected(name) {
+            continue;
+        }
+        let Some(h) = &history_input else {
+            skipped.push((
+                name.to_string(),
+                "no calibration tabular file given (scripts/reproduce runs the decks)".to_string(),
+            ));
+            continue;
+        };
         let t0 = Instant::now();
-        let output = history::study(h).map_err(|e| match e {
-            // A malformed input file is bad input (exit code 2), named by the error.
-            ReproduceError::Input { .. } => anyhow::Error::from(InputError(e.to_string())),
-            e => anyhow::Error::from(e).context("study calibration"),
-        })?;
+        let output = if name == HISTORY {
+            history::study(h)
+        } else {
+            calib_band::study(h, scale)
+        }
+        .map_err(|e| input_error(name, e))?;
         let secs = t0.elapsed().as_secs_f64();
         write_study(&a.out, &output)?;
-        eprintln!("mlsm reproduce: [{n}/{n}] {HISTORY:<10} {secs:>7.1} s  (from the runs' files)");
+        done += 1;
+        eprintln!("mlsm reproduce: [{done}/{n}] {name:<10} {secs:>7.1} s  (from the runs' files)");
         results.push(StudyResult {
-            name: HISTORY.into(),
-            title: "Calibration history (the analogue of Fig. 12)".into(),
+            name: name.into(),
+            title: title.into(),
             output,
             seconds: secs,
         });
-    } else if selected(HISTORY) {
-        skipped.push((
-            HISTORY.to_string(),
-            "no calibration tabular file given (scripts/reproduce runs the decks)".to_string(),
-        ));
     }
     let rows: Vec<_> = results.iter().flat_map(|r| r.output.rows.iter()).collect();
     let mut ids = std::collections::BTreeSet::new();

@@ -17,6 +17,7 @@
 use std::fmt::Write as _;
 
 use super::fem_check::TABLE2_INERTIA_RATIO;
+use super::report::fmt_sig;
 use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
 use crate::analysis::dispersion::{
     Branches, DispersionOptions, DispersionStudy, Eq32Outcome, Wave,
@@ -25,7 +26,7 @@ use crate::bloch::LatticeParams;
 use crate::config::{self, Override, RawConfig, Setup, Value};
 use crate::error::ConfigError;
 use crate::plot::{Axis, Figure, LegendPosition, LinePlot, LineStyle, Marker, Series, PALETTE};
-use crate::signal::Eq32Fit;
+use crate::signal::{fit_eq32, DispersionPoint, Eq32Fit, Eq32FitOptions};
 use crate::study::dispersion;
 use crate::theory::CoupleStress;
 
@@ -43,8 +44,9 @@ fn err(e: impl std::fmt::Display) -> ReproduceError {
     }
 }
 
-/// What the Sec. 5 model is at both scales; [`plan`] adds the lattice and the receivers.
-const MODEL_BASE: &str = r#"version = 1
+/// What the Sec. 5 model is at both scales; [`plan`] adds the lattice and the receivers (so
+/// does [`super::calib_band`] for the calibrated lattices).
+pub(super) const MODEL_BASE: &str = r#"version = 1
 [lattice]
 domain = "half-disc"
 radius = 30.0
@@ -118,6 +120,53 @@ pub fn max_dev_bloch(study: &DispersionStudy) -> Option<f64> {
         }
     }
     Some(m)
+}
+
+/// Largest |c/c_leapfrog − 1| over the measured P and S points (the simulated lattice is the
+/// leapfrog-stepped one); `None` if any point is missing.
+pub fn max_dev_leapfrog(study: &DispersionStudy) -> Option<f64> {
+    let mut m = 0.0f64;
+    for fr in &study.frequencies {
+        for w in [&fr.p, &fr.s] {
+            m = m.max(w.rel_diff_leapfrog?.abs());
+        }
+    }
+    Some(m)
+}
+
+/// The time-step correction of `wave`: the largest c_leapfrog/c_Bloch − 1 (signed, by
+/// magnitude) over the study's frequencies, and the frequency (MHz) where it is.
+pub fn dt_correction(study: &DispersionStudy, wave: Wave) -> Option<(f64, f64)> {
+    let mut best: Option<(f64, f64)> = None;
+    for fr in &study.frequencies {
+        let m = if wave == Wave::P { &fr.p } else { &fr.s };
+        let c = m.c_leapfrog_km_s? / m.c_bloch_km_s - 1.0;
+        if best.is_none_or(|(b, _)| c.abs() > b.abs()) {
+            best = Some((c, fr.f_mhz));
+        }
+    }
+    best
+}
+
+/// The Eq. 32 fit (equal weights) of the Bloch S points at the measured frequencies: exact
+/// (`leapfrog` false) or on the leapfrog-stepped lattice; l² in mm².
+fn eq32_of_bloch(study: &DispersionStudy, leapfrog: bool) -> Option<f64> {
+    let points: Vec<DispersionPoint> = study
+        .frequencies
+        .iter()
+        .filter(|fr| fr.s.k_per_mm.is_some())
+        .filter_map(|fr| {
+            let k = if leapfrog {
+                fr.s.k_leapfrog_per_mm?
+            } else {
+                fr.s.k_bloch_per_mm
+            };
+            Some(DispersionPoint::new(k, fr.omega_rad_us))
+        })
+        .collect();
+    fit_eq32(&points, &Eq32FitOptions::default())
+        .ok()
+        .map(|ft| ft.l_sq_mm2)
 }
 
 fn f(v: f64, n: usize) -> String {
@@ -365,6 +414,12 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
             (a.min(k * d), b.max(k * d))
         });
     let beta_long = -(1.0 / 72.0 + params.inertia / (4.0 * params.mass) / d2);
+    let max_dev_leap = max_dev_leapfrog(st).unwrap_or(f64::NAN);
+    let (corr_p, corr_p_f) = dt_correction(st, Wave::P).unwrap_or((f64::NAN, f64::NAN));
+    let (corr_s, corr_s_f) = dt_correction(st, Wave::S).unwrap_or((f64::NAN, f64::NAN));
+    let l_sq_exact = eq32_of_bloch(st, false).unwrap_or(f64::NAN);
+    let l_sq_leap = eq32_of_bloch(st, true).unwrap_or(f64::NAN);
+    let dt_ns = st.frequencies.first().map_or(f64::NAN, |fr| fr.dt_us * 1e3);
 
     let mut md = String::new();
     let _ = writeln!(md, "## Fig. 15 Dispersion: ω against k·d for P and S\n");
@@ -381,13 +436,23 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
     );
     let _ = writeln!(
         md,
-        "- Simulated against the exact (Bloch) branches: max |c/c_Bloch − 1| = {} % over all P and S points \
-         (acceptance 1 %).\n\
+        "- Simulated against the exact (semi-discrete) Bloch branches: max |c/c_Bloch − 1| = {} % over all P and S \
+         points (acceptance 1 %); against the leapfrog branches at the run's Δt = {} ns, which is the lattice \
+         actually simulated: {} %. The time-step correction c_leapfrog/c_Bloch − 1 itself reaches {} % for S \
+         (at {} MHz) and {} % for P (at {} MHz).\n\
          - Free Eq. 32 fit of the S points (k·d = {}–{}): c₀ = {} km/s (relaxed long-wave c_S = {}), \
-         l² = {} µm² = {} d², 95 % interval {}. l² < 0: there is no real characteristic length. The paper reports \
+         l² = {} µm² = {} d², 95 % interval {}. The interval covers the points' scatter only, not the \
+         systematic part: the same fit of the Bloch S points at the same frequencies gives l² = {} d² exact and \
+         {} d² with the {} ns step. l² < 0 either way: there is no real characteristic length. The paper reports \
          l ≈ 71.32 µm (l² = {} µm²).\n\
          - λ_S at ω = 20.65 rad/µs on this lattice (Bloch): {} µm; the paper: 218.19 µm.\n",
         f(100.0 * max_dev, 3),
+        fmt_sig(dt_ns, 3),
+        f(100.0 * max_dev_leap, 3),
+        f(100.0 * corr_s, 3),
+        fmt_sig(corr_s_f, 4),
+        f(100.0 * corr_p, 3),
+        fmt_sig(corr_p_f, 4),
         f(lo_kd, 2),
         f(hi_kd, 2),
         f(c0, 4),
@@ -395,6 +460,9 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
         f(l_sq_um2, 1),
         f(l_sq_um2 * 1e-6 / d2, 4),
         ci_text,
+        f(l_sq_exact / d2, 4),
+        f(l_sq_leap / d2, 4),
+        fmt_sig(dt_ns, 3),
         f(PAPER_L_MM * PAPER_L_MM * 1e6, 1),
         f(lambda_s_um, 1)
     );
@@ -423,8 +491,74 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
             ours: max_dev,
             unit: String::new(),
             tolerance: 1e-9,
-            cause: "The time-domain lattice follows its exact Bloch branches; the residual is the phase-slope \
-                    measurement (finite receiver range, near field, leapfrog Δt)."
+            cause: format!(
+                "The time-domain lattice follows its Bloch branches. c_Bloch here is the exact (semi-discrete) \
+                 dispersion; the leapfrog step Δt = {} ns alone moves c by up to {} % (S) and {} % (P) \
+                 (dispersion_dt_correction_* rows), so part of this residual is the time step, the rest the \
+                 phase-slope measurement (finite receiver range, near field).",
+                fmt_sig(dt_ns, 3),
+                f(100.0 * corr_s, 3),
+                f(100.0 * corr_p, 3)
+            ),
+        },
+        ReportRow {
+            id: "dispersion_max_dev_leapfrog".into(),
+            quantity: "Max |c_sim/c_leapfrog − 1| over the Fig. 15 P and S points (Bloch of the time-stepped lattice)".into(),
+            paper: "— (not in the paper)".into(),
+            paper_value: None,
+            ours: max_dev_leap,
+            unit: String::new(),
+            tolerance: 1e-9,
+            cause: String::new(),
+        },
+        ReportRow {
+            id: "dispersion_dt_correction_s".into(),
+            quantity: format!(
+                "Time-step correction of the S phase speed, c_leapfrog/c_Bloch − 1, largest over the Fig. 15 \
+                 frequencies (at {} MHz)",
+                fmt_sig(corr_s_f, 4)
+            ),
+            paper: "— (not in the paper)".into(),
+            paper_value: None,
+            ours: corr_s,
+            unit: String::new(),
+            tolerance: 1e-9,
+            cause: String::new(),
+        },
+        ReportRow {
+            id: "dispersion_dt_correction_p".into(),
+            quantity: format!(
+                "Time-step correction of the P phase speed, c_leapfrog/c_Bloch − 1, largest over the Fig. 15 \
+                 frequencies (at {} MHz)",
+                fmt_sig(corr_p_f, 4)
+            ),
+            paper: "— (not in the paper)".into(),
+            paper_value: None,
+            ours: corr_p,
+            unit: String::new(),
+            tolerance: 1e-9,
+            cause: String::new(),
+        },
+        ReportRow {
+            id: "eq32_l_sq_bloch_exact".into(),
+            quantity: "Eq. 32 fit of the exact Bloch S points at the Fig. 15 frequencies: l²/d²".into(),
+            paper: "—".into(),
+            paper_value: None,
+            ours: l_sq_exact / d2,
+            unit: "d²".into(),
+            tolerance: 1e-9,
+            cause: String::new(),
+        },
+        ReportRow {
+            id: "eq32_l_sq_bloch_leapfrog".into(),
+            quantity: "Eq. 32 fit of the leapfrog Bloch S points (the run's Δt) at the Fig. 15 frequencies: l²/d²".into(),
+            paper: "—".into(),
+            paper_value: None,
+            ours: l_sq_leap / d2,
+            unit: "d²".into(),
+            tolerance: 1e-9,
+            cause: "The simulated fit's 95 % interval (eq32_l_sq) covers the points' scatter only; the difference \
+                    from this value is the systematic error of the phase-slope measurement."
                 .into(),
         },
         ReportRow {
@@ -436,10 +570,12 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
             unit: "µm²".into(),
             tolerance: 1e-9,
             cause: format!(
-                "l² < 0 ({} d², 95 % interval {}): the lattice's S branch softens (β = −d²/72 − I/(4m) = {} d²), \
-                 the opposite sign to the couple-stress stiffening; no real l exists.",
+                "l² < 0 ({} d², 95 % interval {}, which covers scatter only; the leapfrog Bloch points give {} d²): \
+                 the lattice's S branch softens (β = −d²/72 − I/(4m) = {} d²), the opposite sign to the \
+                 couple-stress stiffening; no real l exists.",
                 f(l_sq_um2 * 1e-6 / d2, 4),
                 ci_text,
+                f(l_sq_leap / d2, 4),
                 f(beta_long, 4)
             ),
         },

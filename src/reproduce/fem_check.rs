@@ -301,13 +301,16 @@ pub fn snapshots(scale: Scale) -> Result<StudyOutput, ReproduceError> {
         md,
         "- (a) *classical*, the paper's I → ∞: I = 10⁸·I⁰ (Ω_r = {:.4} rad/µs, a period far beyond the run), so θ stays \
          frozen: c_P = {} km/s, frozen c_S = {} km/s, c_P/c_S = {}.\n\
-         - (b) *micro-polar*, Table 2's identified I = 0.04 mg·mm² = {}·I⁰: Ω_r = {} rad/µs lies far above the source band \
+         - (b) *micro-polar*, Table 2's identified inertia ratio at this spacing: I = {}·I⁰ = {} mg·mm² at d = {} mm \
+         (Table 2's 0.04 mg·mm² is that ratio at d = 0.08 mm): Ω_r = {} rad/µs lies far above the source band \
          (ω ≈ 12.6 rad/µs), so the rotation is relaxed: c_S = {} km/s, c_P/c_S = {}.\n",
         classical.params.omega_r(),
         f(cp, 3),
         f(csf, 3),
         f(cp / csf, 3),
-        f(TABLE2_INERTIA_RATIO, 4),
+        f(polar.params.inertia / polar.params.reference_inertia(), 4),
+        f(polar.params.inertia, 4),
+        polar.params.d,
         f(omega_r, 1),
         f(csr, 3),
         f(cp / csr, 3)
@@ -315,14 +318,17 @@ pub fn snapshots(scale: Scale) -> Result<StudyOutput, ReproduceError> {
     let _ = writeln!(
         md,
         "Expected front radii {} µs after the wavelet centre: P {} mm in both; S {} mm (a) and {} mm (b). \
-         The paper reads 1.63 off (a) and 1.93 off (b). Here the order is the other way round and neither reaches \
-         √3: freezing the rotation *stiffens* S (factor √((1+3ξ)/(1+ξ)) = {}), so the I → ∞ model has the *lower* \
-         ratio, and the Table 2 inertia is in the relaxed regime, whose ratio is Eq. 71's {}. A ratio above √3 needs \
-         a source band close to Ω_r (docs/physics.md); this Ricker is not.\n",
+         The paper reads 1.63 off (a) and 1.93 off (b). The order is the same here: the classical (I → ∞) model has \
+         the lower ratio, {} against {}, because freezing the rotation *stiffens* S (factor √((1+3ξ)/(1+ξ)) = {}). \
+         What differs is the values: neither reaches √3, and the paper's \"without rotation\" 1.63 is this model's \
+         *with-rotation* (relaxed) value, Eq. 71's {}, since the Table 2 inertia is in the relaxed regime. A ratio \
+         above √3 needs a source band close to Ω_r (docs/physics.md); this Ricker is not.\n",
         f(t, 2),
         f(cp * t, 1),
         f(csf * t, 1),
         f(csr * t, 1),
+        f(cp / csf, 3),
+        f(cp / csr, 3),
         f(csf / csr, 3),
         f(cp / csr, 3)
     );

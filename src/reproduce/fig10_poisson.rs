@@ -105,13 +105,30 @@ pub fn study(scale: Scale) -> Result<StudyOutput, ReproduceError> {
             rot_pr,
             "",
             TOL_RUN,
-            format!(
-                "The largest surface arrival is the Rayleigh wave (continuum c_R/c_S = {} for these \
-                 inputs); picking it as S inflates the ratio by that factor.",
-                fmt4(
-                    theory::rayleigh_speed_ratio(relaxed, 1.0).unwrap_or(f64::NAN)
+            {
+                // What the continuum's Rayleigh factor explains, and what is left to the
+                // lattice's own (dispersive) surface wave at the picked frequency.
+                let factor = theory::rayleigh_speed_ratio(relaxed, 1.0).unwrap_or(f64::NAN);
+                let c_s = params.long_wave(0.0).c_s_relaxed;
+                let c_r = or_nan(a_rot.r.velocity());
+                format!(
+                    "The largest surface arrival is the Rayleigh wave. The continuum's Rayleigh \
+                     factor c_R/c_S = {} (for these inputs) explains only part of it: \
+                     {}/{} = {}. The picked surface pulse travels at {} km/s, {} % below the \
+                     continuum's c_R = {} km/s, at kd_R ≈ {} (2 MHz): the rest is the lattice's \
+                     own surface-wave dispersion (not computed by a module here; a lattice-slab \
+                     solve would give it), so the number depends on how the pulse is picked, and \
+                     that it lands near the paper's 1.93 is partly coincidence.",
+                    fmt4(factor),
+                    fmt4(relaxed),
+                    fmt4(factor),
+                    fmt4(relaxed / factor),
+                    fmt4(c_r),
+                    fmt4(100.0 * (1.0 - c_r / (factor * c_s))),
+                    fmt4(factor * c_s),
+                    fmt4(omega_src / c_r * params.d)
                 )
-            ),
+            },
         ),
         row(
             "sec35_ratio_increase",
@@ -144,7 +161,13 @@ pub fn study(scale: Scale) -> Result<StudyOutput, ReproduceError> {
             nu(rot_ps),
             "",
             TOL_RUN,
-            "ν ≤ 1/3 whenever c_P/c_S ≤ √3 (Eq. 75), so it follows the ratio rows.".to_string(),
+            format!(
+                "ν ≤ 1/3 whenever c_P/c_S ≤ √3 (Eq. 75), so it follows the ratio rows. Eq. 75 gives a \
+                 material constant only of a long-wave ratio: here the static (relaxed) value \
+                 (1 − ξ)/(3 + ξ) = {}; the paper's 0.463 is Eq. 75 of a near-resonance ratio \
+                 (calib_static_poisson_* and calib_eq75_nu_2mhz_* rows).",
+                fmt4(theory::static_poisson(params.xi(), theory::RotationLimit::Relaxed).unwrap_or(f64::NAN))
+            ),
         ),
         row(
             "fig10_eq75_at_163",
@@ -164,7 +187,10 @@ pub fn study(scale: Scale) -> Result<StudyOutput, ReproduceError> {
             nu(1.93),
             "",
             TOL_EXACT,
-            String::new(),
+            "The paper's 0.463 is Eq. 75 of its 1.93, a ratio that this model reaches only near the \
+             rotational resonance: there Eq. 75 gives no material constant. The calibrated \
+             lattice's static (long-wave) Poisson ratio is in the calib_static_poisson_* rows."
+                .to_string(),
         ),
         row(
             "sec35_excess_over_sqrt3",

@@ -79,6 +79,9 @@ pub struct HistoryInput {
     pub runs: Vec<SolverRun>,
     /// Why Dakota did not run, when it did not.
     pub dakota_absent: Option<String>,
+    /// The deck's base configuration (its driver's `--config` file), when found: the
+    /// calibrated-lattice study ([`super::calib_band`]) applies the best points to it.
+    pub base_config: Option<TextFile>,
 }
 
 fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
@@ -96,14 +99,15 @@ pub fn parse_tabular(name: &str, text: &str, n_vars: usize) -> Result<Tabular, R
 
 /// What a summary JSON says.
 #[derive(Debug, Clone, PartialEq, Default)]
-struct SummaryInfo {
+pub(super) struct SummaryInfo {
     termination: String,
-    best: Vec<(String, f64)>,
+    /// The best point as (descriptor, value).
+    pub(super) best: Vec<(String, f64)>,
     norm: Option<f64>,
     evaluations: Option<usize>,
 }
 
-fn parse_summary(f: &TextFile) -> Result<SummaryInfo, ReproduceError> {
+pub(super) fn parse_summary(f: &TextFile) -> Result<SummaryInfo, ReproduceError> {
     let v: Value = serde_json::from_str(&f.text)
         .map_err(|e| bad(&f.name, e.line(), format!("not valid JSON: {e}")))?;
     let best = v["best_parameters"]

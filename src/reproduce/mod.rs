@@ -12,8 +12,11 @@
 //!   against the P1 FEM on the same nodes, and the FEM's convergence);
 //! - [`dispersion_fig`]: Fig. 15 (ω against k, Bloch curves, the Eq. 32 fit);
 //! - [`history`]: the calibration history (the analogue of Fig. 12) from Dakota tabular data;
+//! - [`calib_band`]: the calibrated lattices across the band (Bloch, leapfrog, simulated),
+//!   their stop band and static constants, from the same runs' best points;
 //! - [`report`]: the comparison table and `REPORT.md` text.
 
+pub mod calib_band;
 pub mod common;
 pub mod dispersion_fig;
 pub mod fem_check;

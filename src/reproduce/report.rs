@@ -23,10 +23,60 @@ pub const HEADLINE: &[&str] = &[
     "sec35_ratio_without_rotation",
     "calib_dakota_inertia",
     "calib_builtin_inertia",
+    "calib_static_poisson_dakota",
+    "calib_static_poisson_builtin",
     "fig06_optimal_zeta_with_rotation",
     "fig08_largest_clean_d_delayed",
     "eq32_l_sq",
 ];
+/// A remark after a headline row, where the bare number would mislead.
+fn headline_note(id: &str) -> &'static str {
+    match id {
+        "sec35_ratio_pr_with_rotation" => {
+            " (the continuum's Rayleigh factor explains only part of it, the rest is the \
+             lattice's surface-wave dispersion at the picked frequency: its nearness to 1.93 is \
+             partly coincidence; see its cause below)"
+        }
+        "calib_dakota_inertia" | "calib_builtin_inertia" => {
+            " (identified by a match at one frequency, 2 MHz; see above)"
+        }
+        _ => "",
+    }
+}
+
+/// What the paper's calibration amounts to, in words, from the calibrated-lattice rows
+/// (`calib_*` of the band study), for the first solver that has them.
+fn calibration_headline(rows: &[&ReportRow]) -> Option<String> {
+    let get = |id: String| rows.iter().find(|r| r.id == id).map(|r| r.ours);
+    let (solver, label) = [("dakota", "Dakota NL2SOL"), ("builtin", "built-in LM")]
+        .into_iter()
+        .find(|(s, _)| get(format!("calib_band_{s}_0deg_2_00mhz")).is_some())?;
+    let at = |f: &str| get(format!("calib_band_{solver}_0deg_{f}"));
+    let r2 = at("2_00mhz")?;
+    let end = get(format!("calib_stopband_start_{solver}_0deg"))?;
+    let top = get(format!("calib_stopband_end_{solver}"))?;
+    let nu_static = get(format!("calib_static_poisson_{solver}"))?;
+    let nu2 = get(format!("calib_eq75_nu_2mhz_{solver}"))?;
+    let (r05, r1, r15) = (at("0_50mhz")?, at("1_00mhz")?, at("1_50mhz")?);
+    Some(format!(
+        "**What the paper's calibration amounts to.** The identified lattice ({label}) matches \
+         copper's c_P/c_S = 1.9304 at one frequency only: its exact (Bloch) ratio along a bond is \
+         {} at 2 MHz, just below the end of its lower S branch at {} MHz (the S stop band reaches \
+         up to Ω_r/2π = {} MHz), and {}, {} and {} at 0.5, 1 and 1.5 MHz. It is not a lattice with \
+         copper's Poisson ratio: its static (long-wave) Poisson ratio is {}, while Eq. 75 of the \
+         2 MHz ratio gives {}, a near-resonance value that is not a material constant \
+         (calib_band_* and calib_static_* rows; section \"The calibrated lattice across the band\").",
+        fmt_sig(r2, 5),
+        fmt_sig(end, 4),
+        fmt_sig(top, 4),
+        fmt_sig(r05, 4),
+        fmt_sig(r1, 4),
+        fmt_sig(r15, 4),
+        fmt_sig(nu_static, 3),
+        fmt_sig(nu2, 3)
+    ))
+}
+
 /// Header of `report_table.csv`.
 pub const CSV_HEADER: [&str; 8] = [
     "id",
@@ -198,14 +248,18 @@ pub fn report_markdown(results: &[StudyResult], meta: &ReportMeta) -> String {
         .collect();
     if !head.is_empty() {
         let _ = writeln!(s, "## Headline\n");
+        if let Some(text) = calibration_headline(&rows) {
+            let _ = writeln!(s, "{text}\n");
+        }
         for r in head {
             let _ = writeln!(
                 s,
-                "- {}: paper {}, ours **{}**{}.",
+                "- {}: paper {}, ours **{}**{}{}.",
                 r.quantity,
                 r.paper,
                 fmt_sig(r.ours, MD_DIGITS),
-                unit_suffix(r)
+                unit_suffix(r),
+                headline_note(&r.id)
             );
         }
         s.push('\n');

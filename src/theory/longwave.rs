@@ -20,8 +20,10 @@
 //!   eliminating θ in the long-wave equations:
 //!   c_S²(ω) = c_f² − (c_f² − c_r²)/(1 − ω²/Ω_r²), with c_r, c_f the relaxed and
 //!   frozen speeds and Ω_r² = 3 Ks d²/I the k = 0 optical (uniform rotation)
-//!   frequency. The lower branch ends where c_S² = 0, at
-//!   ω_c = Ω_r √((1 + ξ)/(1 + 3ξ)); between ω_c and Ω_r c_S² < 0 (stop band);
+//!   frequency. In this long-wave model the lower branch ends where c_S² = 0, at
+//!   ω_c = Ω_r √((1 + ξ)/(1 + 3ξ)); between ω_c and Ω_r c_S² < 0 (stop band). This is the
+//!   continuum's estimate: on the lattice the S branch also softens with kd and ends lower
+//!   (the exact Bloch cut-off, [`crate::bloch::Branches::cutoff`]);
 //!   above Ω_r the upper branch comes down from infinite phase speed towards c_f.
 //!
 //! In both limits c_P/c_S ≤ √3 for ξ ≥ 0, so [`xi_for_ratio`] refuses larger
@@ -57,6 +59,19 @@ pub fn ratio_sq(xi: f64, limit: RotationLimit) -> Result<f64, TheoryError> {
     Ok(match limit {
         RotationLimit::Relaxed => (3.0 + xi) / (1.0 + xi),
         RotationLimit::Frozen => (3.0 + xi) / (1.0 + 3.0 * xi),
+    })
+}
+
+/// The lattice's static (long-wave, k → 0) 2-D Poisson ratio from ξ: Eq. 75 of [`ratio_sq`],
+/// ν = 1 − 2/(c_P/c_S)², i.e. (1 − ξ)/(3 + ξ) with the rotation relaxed (the k → 0 limit at
+/// any finite I) and (1 − 5ξ)/(3 + ξ) with it frozen (I → ∞). A material constant only in
+/// this limit: near the rotational resonance the finite-frequency ratio, and Eq. 75 of it, is
+/// not.
+pub fn static_poisson(xi: f64, limit: RotationLimit) -> Result<f64, TheoryError> {
+    let xi = non_negative("xi = Ks/Kn", xi)?;
+    Ok(match limit {
+        RotationLimit::Relaxed => (1.0 - xi) / (3.0 + xi),
+        RotationLimit::Frozen => (1.0 - 5.0 * xi) / (3.0 + xi),
     })
 }
 
@@ -223,7 +238,11 @@ impl LatticeLongWave {
         (3.0 * self.ks * self.spacing * self.spacing / self.inertia).sqrt()
     }
 
-    /// End of the lower S branch ω_c = Ω_r √((1 + ξ)/(1 + 3ξ)) (rad/µs).
+    /// The long-wave (continuum) estimate of the end of the lower S branch,
+    /// ω_c = Ω_r √((1 + ξ)/(1 + 3ξ)) (rad/µs). The lattice's own branch ends lower, because
+    /// its S branch also softens with kd: the exact end is the Bloch cut-off
+    /// ([`crate::bloch::Branches::cutoff`]), e.g. 2.27 against 2.48 MHz at ξ = 0.108,
+    /// I = 14·I⁰, d = 0.08 mm.
     pub fn omega_c(&self) -> f64 {
         let xi = self.xi();
         self.omega_r() * ((1.0 + xi) / (1.0 + 3.0 * xi)).sqrt()

@@ -22,8 +22,8 @@ pub mod rayleigh;
 pub use longwave::{
     cp_from_rho_input, cs_from_rho_input, fig10_poisson_vs_ratio, fig7_ratio_vs_xi,
     node_mass_from_rho_input, poisson_from_ratio, ratio_from_poisson, ratio_sq,
-    rho_cell_from_rho_input, xi_for_ratio, LatticeLongWave, PoissonPoint, RatioPoint,
-    RotationLimit,
+    rho_cell_from_rho_input, static_poisson, xi_for_ratio, LatticeLongWave, PoissonPoint,
+    RatioPoint, RotationLimit,
 };
 pub use mcst::{c2_star, cg_star, fig1_curve, CoupleStress, Fig1Point};
 pub use rayleigh::{rayleigh_speed, rayleigh_speed_frozen_rotation, rayleigh_speed_ratio};
