@@ -39,6 +39,7 @@ const FIGURES: &[&str] = &[
     "fig10_poisson",
     "fig11_inertia",
     "fig12_calibration_history",
+    "calib_band",
 ];
 
 type Csv = BTreeMap<String, BTreeMap<String, String>>;
@@ -240,12 +241,33 @@ fn quick_run_writes_every_figure_and_the_report() {
         "fig06_optimal_zeta_with_rotation",
         "fig08_largest_clean_d_delayed",
         "calib_builtin_inertia",
+        "calib_static_poisson_builtin",
+        "calib_band_builtin_0deg_2_00mhz",
+        "calib_band_builtin_30deg_1_00mhz",
+        "calib_band_sim_dev_builtin_0deg",
+        "calib_stopband_start_builtin_0deg",
+        "dispersion_max_dev_leapfrog",
+        "eq32_l_sq_bloch_leapfrog",
     ] {
         let v: f64 = t.get(id).unwrap_or_else(|| panic!("no row {id}"))["ours"]
             .parse()
             .unwrap();
         assert!(v.is_finite(), "{id} = {v}");
     }
+    // The band study: the static Poisson ratio is (1 − ξ)/(3 + ξ) of the identified ξ, the
+    // simulated ratios follow the leapfrog Bloch ones, and the headline says what the
+    // single-frequency calibration amounts to.
+    let xi: f64 = t["calib_builtin_xi"]["ours"].parse().unwrap();
+    let nu: f64 = t["calib_static_poisson_builtin"]["ours"].parse().unwrap();
+    assert!(
+        (nu - (1.0 - xi) / (3.0 + xi)).abs() < 1e-12,
+        "{nu} at ξ = {xi}"
+    );
+    let dev: f64 = t["calib_band_sim_dev_builtin_0deg"]["ours"]
+        .parse()
+        .unwrap();
+    assert!(dev < 0.02, "simulated vs leapfrog Bloch: {dev}");
+    assert!(md.contains("**What the paper's calibration amounts to.**"));
 }
 
 /// A second quick run with one worker thread gives the same numbers bit for bit (the first ran

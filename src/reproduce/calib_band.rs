@@ -492,8 +492,8 @@ fn build(
             md,
             "- Stop band: the lower S branch ends at {} (Bloch), the band reaches up to \
              Ω_r/2π = {} MHz; the continuum's estimate of the branch end, \
-             Ω_r√((1+ξ)/(1+3ξ))/2π = {} MHz, is higher. The Ricker's band (≈ 0.5–4 MHz at \
-             2 MHz) crosses it.",
+             Ω_r√((1+ξ)/(1+3ξ))/2π = {} MHz, is higher. The 2 MHz Ricker's spectrum \
+             reaches into it.",
             ends.join(", "),
             fmt_sig(omega_r_mhz, 4),
             fmt_sig(omega_c_mhz, 4)

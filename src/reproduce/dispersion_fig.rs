@@ -20,7 +20,7 @@ use super::fem_check::TABLE2_INERTIA_RATIO;
 use super::report::fmt_sig;
 use super::{NamedFigure, ReportRow, ReproduceError, Scale, StudyOutput, Table};
 use crate::analysis::dispersion::{
-    Branches, DispersionOptions, DispersionStudy, Eq32Outcome, Wave,
+    Branches, DispersionOptions, DispersionStudy, Eq32Outcome, Wave, WaveMeasurement,
 };
 use crate::bloch::LatticeParams;
 use crate::config::{self, Override, RawConfig, Setup, Value};
@@ -113,22 +113,20 @@ pub fn run(scale: Scale) -> Result<(DispersionStudy, LatticeParams), ReproduceEr
 
 /// Largest |c/c_Bloch − 1| over the measured P and S points; `None` if any point is missing.
 pub fn max_dev_bloch(study: &DispersionStudy) -> Option<f64> {
-    let mut m = 0.0f64;
-    for fr in &study.frequencies {
-        for w in [&fr.p, &fr.s] {
-            m = m.max(w.rel_diff_bloch?.abs());
-        }
-    }
-    Some(m)
+    max_dev(study, |w| w.rel_diff_bloch)
 }
 
 /// Largest |c/c_leapfrog − 1| over the measured P and S points (the simulated lattice is the
 /// leapfrog-stepped one); `None` if any point is missing.
 pub fn max_dev_leapfrog(study: &DispersionStudy) -> Option<f64> {
+    max_dev(study, |w| w.rel_diff_leapfrog)
+}
+
+fn max_dev(study: &DispersionStudy, dev: fn(&WaveMeasurement) -> Option<f64>) -> Option<f64> {
     let mut m = 0.0f64;
     for fr in &study.frequencies {
         for w in [&fr.p, &fr.s] {
-            m = m.max(w.rel_diff_leapfrog?.abs());
+            m = m.max(dev(w)?.abs());
         }
     }
     Some(m)
@@ -167,6 +165,20 @@ fn eq32_of_bloch(study: &DispersionStudy, leapfrog: bool) -> Option<f64> {
     fit_eq32(&points, &Eq32FitOptions::default())
         .ok()
         .map(|ft| ft.l_sq_mm2)
+}
+
+/// A row with no paper value (a number of this implementation only), no cause text.
+fn info_row(id: &str, quantity: String, ours: f64, unit: &str) -> ReportRow {
+    ReportRow {
+        id: id.into(),
+        quantity,
+        paper: "— (not in the paper)".into(),
+        paper_value: None,
+        ours,
+        unit: unit.into(),
+        tolerance: 1e-9,
+        cause: String::new(),
+    }
 }
 
 fn f(v: f64, n: usize) -> String {
@@ -482,7 +494,7 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
         f(st.c_s_relaxed, 3)
     );
 
-    let rows = vec![
+    let mut rows = vec![
         ReportRow {
             id: "dispersion_max_dev_bloch".into(),
             quantity: "Max |c_sim/c_Bloch − 1| over the Fig. 15 P and S points".into(),
@@ -501,54 +513,18 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
                 f(100.0 * corr_p, 3)
             ),
         },
-        ReportRow {
-            id: "dispersion_max_dev_leapfrog".into(),
-            quantity: "Max |c_sim/c_leapfrog − 1| over the Fig. 15 P and S points (Bloch of the time-stepped lattice)".into(),
-            paper: "— (not in the paper)".into(),
-            paper_value: None,
-            ours: max_dev_leap,
-            unit: String::new(),
-            tolerance: 1e-9,
-            cause: String::new(),
-        },
-        ReportRow {
-            id: "dispersion_dt_correction_s".into(),
-            quantity: format!(
-                "Time-step correction of the S phase speed, c_leapfrog/c_Bloch − 1, largest over the Fig. 15 \
-                 frequencies (at {} MHz)",
-                fmt_sig(corr_s_f, 4)
-            ),
-            paper: "— (not in the paper)".into(),
-            paper_value: None,
-            ours: corr_s,
-            unit: String::new(),
-            tolerance: 1e-9,
-            cause: String::new(),
-        },
-        ReportRow {
-            id: "dispersion_dt_correction_p".into(),
-            quantity: format!(
-                "Time-step correction of the P phase speed, c_leapfrog/c_Bloch − 1, largest over the Fig. 15 \
-                 frequencies (at {} MHz)",
-                fmt_sig(corr_p_f, 4)
-            ),
-            paper: "— (not in the paper)".into(),
-            paper_value: None,
-            ours: corr_p,
-            unit: String::new(),
-            tolerance: 1e-9,
-            cause: String::new(),
-        },
-        ReportRow {
-            id: "eq32_l_sq_bloch_exact".into(),
-            quantity: "Eq. 32 fit of the exact Bloch S points at the Fig. 15 frequencies: l²/d²".into(),
-            paper: "—".into(),
-            paper_value: None,
-            ours: l_sq_exact / d2,
-            unit: "d²".into(),
-            tolerance: 1e-9,
-            cause: String::new(),
-        },
+        info_row(
+            "dispersion_max_dev_leapfrog",
+            "Max |c_sim/c_leapfrog − 1| over the Fig. 15 P and S points (Bloch of the time-stepped lattice)".into(),
+            max_dev_leap,
+            "",
+        ),
+        info_row(
+            "eq32_l_sq_bloch_exact",
+            "Eq. 32 fit of the exact Bloch S points at the Fig. 15 frequencies: l²/d²".into(),
+            l_sq_exact / d2,
+            "d²",
+        ),
         ReportRow {
             id: "eq32_l_sq_bloch_leapfrog".into(),
             quantity: "Eq. 32 fit of the leapfrog Bloch S points (the run's Δt) at the Fig. 15 frequencies: l²/d²".into(),
@@ -608,6 +584,19 @@ fn build(st: &DispersionStudy, params: LatticeParams) -> Result<StudyOutput, Rep
             ),
         },
     ];
+    for (wave, (corr, at)) in [("s", (corr_s, corr_s_f)), ("p", (corr_p, corr_p_f))] {
+        rows.push(info_row(
+            &format!("dispersion_dt_correction_{wave}"),
+            format!(
+                "Time-step correction of the {} phase speed, c_leapfrog/c_Bloch − 1, largest over the \
+                 Fig. 15 frequencies (at {} MHz)",
+                wave.to_uppercase(),
+                fmt_sig(at, 4)
+            ),
+            corr,
+            "",
+        ));
+    }
     Ok(StudyOutput {
         tables: vec![Table {
             name: "fig15_dispersion".into(),
