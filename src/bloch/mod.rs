@@ -160,18 +160,10 @@ impl LatticeParams {
     /// has full relative accuracy near each simple root, so a few Newton steps restore it.
     /// The polished value is kept only if the iteration converges close to the start.
     fn polish(&self, uu: &Matrix2<f64>, g: &[f64; 2], t: f64, lambda0: f64) -> f64 {
-        let (a, b, c) = (uu[(0, 0)], uu[(0, 1)], uu[(1, 1)]);
-        let (m, i) = (self.mass, self.inertia);
-        let (g0, g1) = (g[0], g[1]);
+        let i = self.inertia;
         let mut lam = lambda0;
         for _ in 0..8 {
-            let (am, cm) = (a - lam * m, c - lam * m);
-            let p = am * cm - b * b;
-            let q = g0 * g0 * cm - 2.0 * b * g0 * g1 + g1 * g1 * am;
-            let f = p * (t - lam * i) - q;
-            let dp = -m * (am + cm);
-            let dq = -m * (g0 * g0 + g1 * g1);
-            let df = dp * (t - lam * i) - i * p - dq;
+            let (f, df) = self.characteristic(uu, g, t, lam);
             if df == 0.0 || !df.is_finite() {
                 break;
             }

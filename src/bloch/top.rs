@@ -13,9 +13,31 @@
 //! the largest root decreases monotonically onto it. The start is Gershgorin's bound on
 //! D^{-1/2} H D^{-1/2}.
 
+use nalgebra::Matrix2;
+
 use super::LatticeParams;
 
 impl LatticeParams {
+    /// The characteristic function f(λ) of the module docs and its derivative f'(λ), from the
+    /// blocks H_uu, g (H_uθ = i g) and H_θθ = t.
+    pub(super) fn characteristic(
+        &self,
+        uu: &Matrix2<f64>,
+        g: &[f64; 2],
+        t: f64,
+        lam: f64,
+    ) -> (f64, f64) {
+        let (a, b, c) = (uu[(0, 0)], uu[(0, 1)], uu[(1, 1)]);
+        let (m, i) = (self.mass, self.inertia);
+        let (g0, g1) = (g[0], g[1]);
+        let (am, cm) = (a - lam * m, c - lam * m);
+        let p = am * cm - b * b;
+        let q = g0 * g0 * cm - 2.0 * b * g0 * g1 + g1 * g1 * am;
+        let dp = -m * (am + cm);
+        let dq = -m * (g0 * g0 + g1 * g1);
+        (p * (t - lam * i) - q, dp * (t - lam * i) - i * p - dq)
+    }
+
     /// Ω² of the highest branch at wave vector (kx, ky) (rad²/µs²): the largest root of the
     /// characteristic cubic, to full relative accuracy where it is simple.
     pub(super) fn top_omega_sq(&self, kx: f64, ky: f64) -> f64 {
@@ -35,15 +57,7 @@ impl LatticeParams {
         if bound == 0.0 {
             return 0.0; // k = 0 with Ks = 0: every branch at rest
         }
-        let f_and_df = |lam: f64| {
-            let (am, cm) = (a - lam * m, c - lam * m);
-            let p = am * cm - b * b;
-            let q = g0 * g0 * cm - 2.0 * b * g0 * g1 + g1 * g1 * am;
-            let f = p * (t - lam * i) - q;
-            let dp = -m * (am + cm);
-            let dq = -m * (g0 * g0 + g1 * g1);
-            (f, dp * (t - lam * i) - i * p - dq)
-        };
+        let f_and_df = |lam: f64| self.characteristic(&uu, &g, t, lam);
         // A little above the bound, so that rounding cannot put the start below the root.
         let mut lam = bound * (1.0 + 1e-12);
         for _ in 0..200 {
