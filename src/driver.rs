@@ -25,12 +25,20 @@
 //! Gradients requested by the ASV are computed here by finite differences: forward
 //! `(f(x + h e_j) − f(x))/h` or central, with `h_j = fd_step · max(|x_j|, 1e-8)`, all perturbed
 //! runs in parallel (rayon; each writes its own slot, so the result is deterministic).
+//!
+//! The `*_band*` responses (analysis::responses) need one run per `[analysis] band_freqs_mhz`
+//! frequency: the evaluation's configuration with the Sec. 5 study's Ricker run at that
+//! frequency ([`StudyPlan::runs`], [`crate::analysis::dispersion::RickerRun::overrides`]),
+//! measured by `phase_at_source_frequency` like the `*_phase*` responses. They run in parallel
+//! (rayon, one slot each); the base run is made only when another response needs it.
 
 use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 
-use crate::analysis::dispersion::{phase_at_source_frequency, DispersionError};
+use crate::analysis::dispersion::{
+    phase_at_source_frequency, DispersionError, DispersionOptions, FrequencyResult, StudyPlan,
+};
 use crate::analysis::responses::{self, ResponseName};
 use crate::analysis::{analyze, AnalysisSettings};
 pub use crate::config::DriverSettings;
@@ -106,6 +114,15 @@ impl Driver {
         analysis
             .validate()
             .map_err(|e| SetupError::Analysis(e.to_string()))?;
+        if let Some(n) = names.iter().find(|n| n.needs_band()) {
+            if analysis.band_freqs_mhz.is_empty() {
+                let i = names.iter().position(|m| m == n).unwrap_or(0);
+                return Err(derr(format!(
+                    "`responses[{i}]` = {:?} needs the band frequencies: set `[analysis] band_freqs_mhz` (MHz, e.g. [1.0, 1.5, 2.0])",
+                    settings.responses[i]
+                )));
+            }
+        }
         Ok(Driver {
             base: raw,
             base_name: base_name.into(),
@@ -149,18 +166,19 @@ impl Driver {
         Ok(out)
     }
 
-    /// The validated setup at the given key values: `Ok(Err(reason))` is a physical failure
-    /// (Δt above Δt_cr for these inputs).
-    pub fn setup_with(
-        &self,
-        assignments: &[(Key, f64)],
-    ) -> Result<Result<Setup, String>, SetupError> {
+    /// The base configuration with the given key values.
+    fn raw_with(&self, assignments: &[(Key, f64)]) -> Result<RawConfig, SetupError> {
         let overrides: Vec<Override> = assignments
             .iter()
             .map(|(k, v)| Override::number(k, *v))
             .collect();
-        let raw = self.base.with(&overrides, &self.base_name)?;
-        match Setup::from_raw(&raw, &self.base_name) {
+        Ok(self.base.with(&overrides, &self.base_name)?)
+    }
+
+    /// The validated setup of a configuration: `Ok(Err(reason))` is a physical failure (Δt
+    /// above Δt_cr for these inputs).
+    fn setup_of(&self, raw: &RawConfig) -> Result<Result<Setup, String>, SetupError> {
+        match Setup::from_raw(raw, &self.base_name) {
             // No response reads the energy, and sampling it changes no trace: skip it.
             Ok(s) => Ok(Ok(Setup {
                 energy_samples: 0,
@@ -169,6 +187,15 @@ impl Driver {
             Err(e @ ConfigError::Unstable { .. }) => Ok(Err(e.to_string())),
             Err(e) => Err(e.into()),
         }
+    }
+
+    /// The validated setup at the given key values: `Ok(Err(reason))` is a physical failure
+    /// (Δt above Δt_cr for these inputs).
+    pub fn setup_with(
+        &self,
+        assignments: &[(Key, f64)],
+    ) -> Result<Result<Setup, String>, SetupError> {
+        self.setup_of(&self.raw_with(assignments)?)
     }
 
     /// [`Driver::setup_with`] for keys given as text (parsed here).
@@ -190,24 +217,120 @@ impl Driver {
         self.setup_with(&parsed)
     }
 
-    /// Response values of a validated setup: `Err(reason)` is a physical failure.
-    pub fn values_of(&self, setup: &Setup) -> Result<Result<Vec<f64>, String>, SetupError> {
+    /// Response values of a validated setup (`raw` its configuration, for the band runs):
+    /// `Err(reason)` is a physical failure.
+    pub fn values_of(
+        &self,
+        raw: &RawConfig,
+        setup: &Setup,
+    ) -> Result<Result<Vec<f64>, String>, SetupError> {
+        let band = if self.names.iter().any(|n| n.needs_band()) {
+            match self.band(raw, setup)? {
+                Ok(b) => b,
+                Err(reason) => return Ok(Err(reason)),
+            }
+        } else {
+            Vec::new()
+        };
+        if self.names.iter().all(|n| n.needs_band()) {
+            return Ok(responses::evaluate_with_band(
+                &self.names,
+                None,
+                None,
+                &band,
+                &self.settings.targets,
+            ));
+        }
         let out = match setup.run(|_, _| {}) {
             Ok(o) => o,
             Err(e) => return Ok(Err(e.to_string())),
         };
-        self.values_from_traces(setup, &out.traces)
+        self.values_from(setup, &out.traces, &band)
+    }
+
+    /// The band runs' measurements, one per band frequency in order: `Ok(Err(reason))` is a
+    /// physical failure (a frequency at or above a cut-off, a failed run, Δt too large).
+    pub fn band(
+        &self,
+        raw: &RawConfig,
+        setup: &Setup,
+    ) -> Result<Result<Vec<FrequencyResult>, String>, SetupError> {
+        let windows = self.analysis.phase_windows();
+        // The plan's durations cover the S window (the wider one) of the farthest receiver.
+        let options = DispersionOptions {
+            freqs_mhz: self.analysis.band_freqs_mhz.clone(),
+            window_periods: windows.s_window_periods,
+            taper_periods: windows.s_taper_periods,
+            ..DispersionOptions::default()
+        };
+        let plan = match StudyPlan::new(setup, &options) {
+            Ok(p) => p,
+            Err(e @ DispersionError::AboveCutoff { .. }) => return Ok(Err(e.to_string())),
+            Err(e) => return Err(SetupError::Analysis(format!("band runs: {e}"))),
+        };
+        let results: Vec<Result<Result<FrequencyResult, String>, SetupError>> = plan
+            .runs()
+            .par_iter()
+            .map(|run| {
+                let overrides = run.overrides()?;
+                let s = match self.setup_of(&raw.with(&overrides, &self.base_name)?)? {
+                    Ok(s) => s,
+                    Err(reason) => return Ok(Err(reason)),
+                };
+                let out = match s.run(|_, _| {}) {
+                    Ok(o) => o,
+                    Err(e) => return Ok(Err(format!("the band run at {} MHz: {e}", run.f_mhz))),
+                };
+                self.phase(&s, &out.traces)
+            })
+            .collect();
+        let mut band = Vec::with_capacity(results.len());
+        for r in results {
+            match r? {
+                Ok(fr) => band.push(fr),
+                Err(reason) => return Ok(Err(reason)),
+            }
+        }
+        Ok(Ok(band))
+    }
+
+    /// The phase measurement at a run's source frequency: `Ok(Err(reason))` when there is no
+    /// propagating S (or P) at that frequency for these inputs.
+    fn phase(
+        &self,
+        setup: &Setup,
+        traces: &Traces,
+    ) -> Result<Result<FrequencyResult, String>, SetupError> {
+        match phase_at_source_frequency(setup, traces, &self.analysis.phase_windows()) {
+            Ok(p) => Ok(Ok(p)),
+            Err(e @ DispersionError::AboveCutoff { .. }) => Ok(Err(e.to_string())),
+            Err(e) => Err(SetupError::Analysis(e.to_string())),
+        }
     }
 
     /// Response values from a finished run's traces: the analysis the responses need (arrival
     /// picks only when a first-arrival response is listed, the phase measurement only when a
     /// phase response is), then the values in order. `Err(reason)` is a physical failure.
+    /// The `*_band*` responses need their own runs ([`Driver::values_of`]).
     pub fn values_from_traces(
         &self,
         setup: &Setup,
         traces: &Traces,
     ) -> Result<Result<Vec<f64>, String>, SetupError> {
-        let an = if self.names.iter().any(|n| !n.needs_phase()) {
+        self.values_from(setup, traces, &[])
+    }
+
+    fn values_from(
+        &self,
+        setup: &Setup,
+        traces: &Traces,
+        band: &[FrequencyResult],
+    ) -> Result<Result<Vec<f64>, String>, SetupError> {
+        let an = if self
+            .names
+            .iter()
+            .any(|n| !n.needs_phase() && !n.needs_band())
+        {
             Some(
                 analyze(setup, traces, &self.analysis)
                     .map_err(|e| SetupError::Analysis(e.to_string()))?,
@@ -216,19 +339,18 @@ impl Driver {
             None
         };
         let phase = if self.names.iter().any(|n| n.needs_phase()) {
-            match phase_at_source_frequency(setup, traces, &self.analysis.phase_windows()) {
+            match self.phase(setup, traces)? {
                 Ok(p) => Some(p),
-                // No propagating S (or P) at the source frequency for these inputs.
-                Err(e @ DispersionError::AboveCutoff { .. }) => return Ok(Err(e.to_string())),
-                Err(e) => return Err(SetupError::Analysis(e.to_string())),
+                Err(reason) => return Ok(Err(reason)),
             }
         } else {
             None
         };
-        Ok(responses::evaluate(
+        Ok(responses::evaluate_with_band(
             &self.names,
             an.as_ref(),
             phase.as_ref(),
+            band,
             &self.settings.targets,
         ))
     }
@@ -238,8 +360,9 @@ impl Driver {
         &self,
         assignments: &[(Key, f64)],
     ) -> Result<Result<Vec<f64>, String>, SetupError> {
-        match self.setup_with(assignments)? {
-            Ok(setup) => self.values_of(&setup),
+        let raw = self.raw_with(assignments)?;
+        match self.setup_of(&raw)? {
+            Ok(setup) => self.values_of(&raw, &setup),
             Err(reason) => Ok(Err(reason)),
         }
     }
@@ -249,6 +372,7 @@ impl Driver {
         responses::count(
             &self.names,
             responses::receiver_counts(setup, &self.analysis),
+            self.analysis.band_freqs_mhz.len(),
         )
     }
 
@@ -259,7 +383,8 @@ impl Driver {
         }
         let base = self.assignments(eval)?;
         let mut resp = Responses::for_evaluation(eval);
-        let setup = match self.setup_with(&base)? {
+        let raw = self.raw_with(&base)?;
+        let setup = match self.setup_of(&raw)? {
             Ok(s) => s,
             Err(reason) => return Ok(Outcome::Fail(reason)),
         };
@@ -277,7 +402,7 @@ impl Driver {
         if !(eval.any_value() || eval.any_gradient()) {
             return Ok(Outcome::Responses(resp));
         }
-        let f0 = match self.values_of(&setup)? {
+        let f0 = match self.values_of(&raw, &setup)? {
             Ok(v) => v,
             Err(reason) => return Ok(Outcome::Fail(reason)),
         };

@@ -220,6 +220,10 @@ pub struct AnalysisSettings {
     /// resonance, which is spread over several periods.
     pub phase_s_window_periods: f64,
     pub phase_s_taper_periods: f64,
+    /// Ricker centre frequencies (MHz) of the `*_band*` Dakota responses: one run per
+    /// frequency, each measured like the `*_phase*` responses (module docs of
+    /// [`responses`]). Empty by default; each > 0, no repeats.
+    pub band_freqs_mhz: Vec<f64>,
 }
 
 impl Default for AnalysisSettings {
@@ -239,6 +243,7 @@ impl Default for AnalysisSettings {
             phase_p_taper_periods: 0.25,
             phase_s_window_periods: 2.0,
             phase_s_taper_periods: 1.0,
+            band_freqs_mhz: Vec::new(),
         }
     }
 }
@@ -444,6 +449,22 @@ impl AnalysisSettings {
                     k,
                     v,
                     &format!("must be finite and {allowed} (periods of the source frequency)"),
+                );
+            }
+        }
+        for (i, &f) in self.band_freqs_mhz.iter().enumerate() {
+            if !(f.is_finite() && f > 0.0) {
+                return bad(
+                    &format!("band_freqs_mhz[{i}]"),
+                    f,
+                    "must be a finite frequency > 0 (MHz)",
+                );
+            }
+            if self.band_freqs_mhz[..i].contains(&f) {
+                return bad(
+                    &format!("band_freqs_mhz[{i}]"),
+                    f,
+                    "is listed twice: each frequency once",
                 );
             }
         }

@@ -5,7 +5,9 @@
 //!
 //! The calibration history reads the files of the calibration runs that `scripts/reproduce`
 //! made (`--deck`, `--dakota-tabular`, `--builtin-tabular`, with optional `--*-json` and
-//! `--*-log`); without any tabular file that study is skipped and the report says so.
+//! `--*-log`); without any tabular file that study is skipped and the report says so. The
+//! multi-frequency calibration's study ([`crate::reproduce::band_fit`]) reads the band deck's
+//! runs the same way (`--band-deck`, `--band-dakota-tabular`, `--band-builtin-tabular`, …).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -16,12 +18,15 @@ use clap::Args;
 use super::{InputError, ThreadArgs};
 use crate::io::write_atomic;
 use crate::plot::{render_png, render_svg};
+use crate::reproduce::band_fit::{self, BandFitInput};
 use crate::reproduce::history::{self, HistoryInput, Solver, SolverRun, TextFile};
 use crate::reproduce::report::{self, ReportMeta, StudyResult};
 use crate::reproduce::{studies, ReproduceError, Scale, StudyOutput};
 
 /// Name of the calibration-history study for `--only`.
 const HISTORY: &str = "calibration";
+/// Name of the multi-frequency calibration's study for `--only`.
+const BAND_FIT: &str = "band_fit";
 
 #[derive(Args, Debug)]
 pub struct ReproduceArgs {
@@ -61,6 +66,30 @@ pub struct ReproduceArgs {
     /// Stdout of the built-in run.
     #[arg(long, value_name = "FILE")]
     pub builtin_log: Option<PathBuf>,
+    /// The multi-frequency calibration deck whose runs the band-fit study shows.
+    #[arg(long, value_name = "DECK.in")]
+    pub band_deck: Option<PathBuf>,
+    /// Tabular data file of the Dakota run of the band deck.
+    #[arg(long, value_name = "FILE")]
+    pub band_dakota_tabular: Option<PathBuf>,
+    /// `mlsm calibrate --json` output of the Dakota run of the band deck.
+    #[arg(long, value_name = "FILE")]
+    pub band_dakota_json: Option<PathBuf>,
+    /// Stdout of the Dakota run of the band deck.
+    #[arg(long, value_name = "FILE")]
+    pub band_dakota_log: Option<PathBuf>,
+    /// Why Dakota did not run the band deck (stated in the report).
+    #[arg(long, value_name = "TEXT")]
+    pub band_dakota_absent: Option<String>,
+    /// Tabular data file of the built-in run of the band deck.
+    #[arg(long, value_name = "FILE")]
+    pub band_builtin_tabular: Option<PathBuf>,
+    /// `mlsm calibrate --json` output of the built-in run of the band deck.
+    #[arg(long, value_name = "FILE")]
+    pub band_builtin_json: Option<PathBuf>,
+    /// Stdout of the built-in run of the band deck.
+    #[arg(long, value_name = "FILE")]
+    pub band_builtin_log: Option<PathBuf>,
     #[command(flatten)]
     pub threads: ThreadArgs,
 }
@@ -78,15 +107,111 @@ fn read_opt(path: &Option<PathBuf>, what: &str) -> Result<Option<TextFile>> {
     path.as_ref().map(|p| read(p, what)).transpose()
 }
 
-/// I⁰ of the deck's base model: the `--config FILE` of its analysis driver, next to the deck.
-fn reference_inertia(deck_path: &Path, deck_text: &str) -> Option<f64> {
+/// The deck's base configuration: the `--config FILE` of its analysis driver, next to the
+/// deck, as (name, text).
+fn deck_base(deck_path: &Path, deck_text: &str) -> Option<(String, String)> {
     let deck = crate::dakota::deck::parse_deck(deck_text).ok()?;
     let words = crate::calibrate::split_driver(deck.interface.analysis_drivers.first()?).ok()?;
     let i = words.iter().position(|w| w == "--config")?;
     let base = deck_path.parent()?.join(words.get(i + 1)?);
     let text = std::fs::read_to_string(&base).ok()?;
-    let setup = crate::config::load(&text, &base.display().to_string(), &[]).ok()?;
+    Some((base.display().to_string(), text))
+}
+
+/// I⁰ of the deck's base model.
+fn reference_inertia(deck_path: &Path, deck_text: &str) -> Option<f64> {
+    let (name, text) = deck_base(deck_path, deck_text)?;
+    let setup = crate::config::load(&text, &name, &[]).ok()?;
     Some(setup.params.reference_inertia())
+}
+
+/// The runs given for one deck (Dakota first): per solver its tabular file, summary JSON and
+/// log, each optional (a run needs its tabular file).
+fn solver_runs(
+    dakota: [&Option<PathBuf>; 3],
+    builtin: [&Option<PathBuf>; 3],
+) -> Result<Vec<SolverRun>> {
+    let mut runs = Vec::new();
+    for (solver, [tab, json, log]) in [(Solver::Dakota, dakota), (Solver::Builtin, builtin)] {
+        let who = if solver == Solver::Dakota {
+            "Dakota"
+        } else {
+            "built-in"
+        };
+        if let Some(t) = read_opt(tab, &format!("{who} tabular file"))? {
+            runs.push(SolverRun {
+                solver,
+                tabular: t,
+                summary: read_opt(json, &format!("{who} summary JSON"))?,
+                log: read_opt(log, &format!("{who} log"))?,
+            });
+        }
+    }
+    Ok(runs)
+}
+
+/// The band deck's inputs: its runs, and from its base configuration the band frequencies,
+/// the target ratio and I⁰.
+fn band_input(a: &ReproduceArgs) -> Result<Option<BandFitInput>> {
+    let runs = solver_runs(
+        [
+            &a.band_dakota_tabular,
+            &a.band_dakota_json,
+            &a.band_dakota_log,
+        ],
+        [
+            &a.band_builtin_tabular,
+            &a.band_builtin_json,
+            &a.band_builtin_log,
+        ],
+    )?;
+    if runs.is_empty() {
+        return Ok(None);
+    }
+    let deck_path = a.band_deck.clone().ok_or_else(|| {
+        InputError(
+            "--band-deck is required with --band-dakota-tabular / --band-builtin-tabular".into(),
+        )
+    })?;
+    let deck = read(&deck_path, "band calibration deck")?;
+    let (base_name, base_text) = deck_base(&deck_path, &deck.text).ok_or_else(|| {
+        InputError(format!(
+            "{}: cannot read the base configuration named by its analysis driver's --config",
+            deck_path.display()
+        ))
+    })?;
+    let raw = crate::config::parse_raw(&base_text, &base_name, &[]).map_err(super::input)?;
+    let freqs_mhz = raw
+        .analysis
+        .as_ref()
+        .map(|s| s.band_freqs_mhz.clone())
+        .unwrap_or_default();
+    if freqs_mhz.is_empty() {
+        return Err(InputError(format!(
+            "{base_name}: [analysis] band_freqs_mhz is empty: the band deck's base configuration lists its frequencies there"
+        ))
+        .into());
+    }
+    let target_ratio = raw
+        .dakota
+        .as_ref()
+        .map(|d| d.targets.ratio)
+        .unwrap_or(1.9304);
+    let name = deck_path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_else(|| deck.name.clone());
+    Ok(Some(BandFitInput {
+        reference_inertia: reference_inertia(&deck_path, &deck.text),
+        deck: TextFile {
+            name,
+            text: deck.text,
+        },
+        freqs_mhz,
+        target_ratio,
+        runs,
+        dakota_absent: a.band_dakota_absent.clone(),
+    }))
 }
 
 fn write_study(out: &Path, s: &StudyOutput) -> Result<()> {
@@ -124,11 +249,16 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             println!("{:<10} {}", s.name, s.title);
         }
         println!("{HISTORY:<10} Calibration history (Fig. 12 analogue; needs the calibration runs' files)");
+        println!("{BAND_FIT:<10} Multi-frequency calibration: the band fit (needs the band deck's runs' files)");
         return Ok(());
     }
     for o in &a.only {
-        if o != HISTORY && !all.iter().any(|s| s.name == o) {
-            let names: Vec<&str> = all.iter().map(|s| s.name).chain([HISTORY]).collect();
+        if o != HISTORY && o != BAND_FIT && !all.iter().any(|s| s.name == o) {
+            let names: Vec<&str> = all
+                .iter()
+                .map(|s| s.name)
+                .chain([HISTORY, BAND_FIT])
+                .collect();
             return Err(InputError(format!(
                 "--only {o}: no such study; available: {}",
                 names.join(", ")
@@ -142,9 +272,7 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         .with_context(|| format!("cannot create the output directory {}", a.out.display()))?;
     // Read every input before the long runs, so a missing file fails at once.
     let history_input = if selected(HISTORY) {
-        let dak = read_opt(&a.dakota_tabular, "Dakota tabular file")?;
-        let bui = read_opt(&a.builtin_tabular, "built-in tabular file")?;
-        if dak.is_none() && bui.is_none() {
+        if a.dakota_tabular.is_none() && a.builtin_tabular.is_none() {
             None
         } else {
             let deck_path = a.deck.clone().ok_or_else(|| {
@@ -152,23 +280,10 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
             })?;
             let deck = read(&deck_path, "calibration deck")?;
             let i0 = reference_inertia(&deck_path, &deck.text);
-            let mut runs = Vec::new();
-            if let Some(t) = dak {
-                runs.push(SolverRun {
-                    solver: Solver::Dakota,
-                    tabular: t,
-                    summary: read_opt(&a.dakota_json, "Dakota summary JSON")?,
-                    log: read_opt(&a.dakota_log, "Dakota log")?,
-                });
-            }
-            if let Some(t) = bui {
-                runs.push(SolverRun {
-                    solver: Solver::Builtin,
-                    tabular: t,
-                    summary: read_opt(&a.builtin_json, "built-in summary JSON")?,
-                    log: read_opt(&a.builtin_log, "built-in log")?,
-                });
-            }
+            let runs = solver_runs(
+                [&a.dakota_tabular, &a.dakota_json, &a.dakota_log],
+                [&a.builtin_tabular, &a.builtin_json, &a.builtin_log],
+            )?;
             let deck_name = deck_path
                 .file_name()
                 .map(|n| n.to_string_lossy().to_string())
@@ -186,9 +301,14 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
     } else {
         None
     };
+    let band = if selected(BAND_FIT) {
+        band_input(&a)?
+    } else {
+        None
+    };
     let t_all = Instant::now();
     let chosen: Vec<_> = all.iter().filter(|s| selected(s.name)).collect();
-    let n = chosen.len() + usize::from(history_input.is_some());
+    let n = chosen.len() + usize::from(history_input.is_some()) + usize::from(band.is_some());
     let mut results = Vec::new();
     let mut skipped = Vec::new();
     for (k, s) in chosen.iter().enumerate() {
@@ -267,6 +387,29 @@ pub fn run(a: ReproduceArgs) -> Result<()> {
         skipped.push((
             HISTORY.to_string(),
             "no calibration tabular file given (scripts/reproduce runs the decks)".to_string(),
+        ));
+    }
+    if let Some(b) = &band {
+        let t0 = Instant::now();
+        let output = band_fit::study(b).map_err(|e| match e {
+            ReproduceError::Input { .. } => anyhow::Error::from(InputError(e.to_string())),
+            e => anyhow::Error::from(e).context("study band_fit"),
+        })?;
+        let secs = t0.elapsed().as_secs_f64();
+        write_study(&a.out, &output)?;
+        eprintln!("mlsm reproduce: [{n}/{n}] {BAND_FIT:<10} {secs:>7.1} s  (from the runs' files)");
+        results.push(StudyResult {
+            name: BAND_FIT.into(),
+            title: "Multi-frequency calibration: c_P/c_S against copper across the source band"
+                .into(),
+            output,
+            seconds: secs,
+        });
+    } else if selected(BAND_FIT) {
+        skipped.push((
+            BAND_FIT.to_string(),
+            "no band calibration tabular file given (scripts/reproduce runs the band deck)"
+                .to_string(),
         ));
     }
     let rows: Vec<_> = results.iter().flat_map(|r| r.output.rows.iter()).collect();

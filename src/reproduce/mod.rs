@@ -14,6 +14,7 @@
 //! - [`history`]: the calibration history (the analogue of Fig. 12) from Dakota tabular data;
 //! - [`report`]: the comparison table and `REPORT.md` text.
 
+pub mod band_fit;
 pub mod common;
 pub mod dispersion_fig;
 pub mod fem_check;
