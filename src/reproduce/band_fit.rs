@@ -18,7 +18,7 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use super::history::{parse_tabular, Solver, SolverRun, TextFile};
+use super::history::{bad, parse_tabular, Solver, SolverRun, TextFile};
 use super::report::fmt_sig;
 use super::{NamedFigure, ReportRow, ReproduceError, StudyOutput, Table};
 use crate::dakota::deck::parse_deck;
@@ -58,14 +58,6 @@ pub struct BandOptimum {
     pub correlation: Option<f64>,
     /// Standard error of ln(x₀/x₁) from the covariance (delta method), when given.
     pub se_log_ratio: Option<f64>,
-}
-
-fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
-    ReproduceError::Input {
-        file: file.to_string(),
-        line,
-        message: message.into(),
-    }
 }
 
 /// Read one run: the summary's best point and residuals when given, else the tabular row with
@@ -165,7 +157,7 @@ pub fn optimum(
 
 /// A frequency as an id fragment: 1.5 → `1p5mhz`.
 fn f_id(f: f64) -> String {
-    format!("{}mhz", fmt_sig(f, 4).replace('.', "p"))
+    format!("{f}mhz").replace('.', "p")
 }
 
 /// The band-fit study.
@@ -204,7 +196,7 @@ pub fn study(input: &BandFitInput) -> Result<StudyOutput, ReproduceError> {
         input
             .freqs_mhz
             .iter()
-            .map(|f| fmt_sig(*f, 4))
+            .map(|f| f.to_string())
             .collect::<Vec<_>>()
             .join(", "),
         input.deck.name
@@ -216,7 +208,7 @@ pub fn study(input: &BandFitInput) -> Result<StudyOutput, ReproduceError> {
         rule.push_str("---|");
     }
     for f in &input.freqs_mhz {
-        let _ = write!(head, " r({} MHz) |", fmt_sig(*f, 4));
+        let _ = write!(head, " r({f} MHz) |");
         rule.push_str("---|");
     }
     head.push_str(" ‖r‖ | 95% intervals | correlation |");
@@ -246,8 +238,7 @@ pub fn study(input: &BandFitInput) -> Result<StudyOutput, ReproduceError> {
                 id: format!("calib_bandfit_{sid}_ratio_{}", f_id(*f)),
                 quantity: format!(
                     "c_P/c_S at {} MHz at the band optimum ({label}, {})",
-                    fmt_sig(*f, 4),
-                    input.deck.name
+                    f, input.deck.name
                 ),
                 paper: format!("{t} (copper, non-dispersive)"),
                 paper_value: Some(t),
@@ -363,12 +354,12 @@ pub fn study(input: &BandFitInput) -> Result<StudyOutput, ReproduceError> {
             "- **{label}**: the best band fit misses copper by {:.1}% at {} MHz (largest miss); \
              the ratios are {}.",
             100.0 * worst.abs(),
-            fmt_sig(input.freqs_mhz[worst_i], 4),
+            input.freqs_mhz[worst_i],
             input
                 .freqs_mhz
                 .iter()
                 .zip(&o.residuals)
-                .map(|(f, r)| format!("{} at {} MHz", fmt_sig(t * (1.0 + r), 5), fmt_sig(*f, 4)))
+                .map(|(f, r)| format!("{} at {} MHz", fmt_sig(t * (1.0 + r), 5), f))
                 .collect::<Vec<_>>()
                 .join(", ")
         );

@@ -81,7 +81,8 @@ pub struct HistoryInput {
     pub dakota_absent: Option<String>,
 }
 
-fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
+/// A bad input file's error (also the band-fit study's).
+pub(super) fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
     ReproduceError::Input {
         file: file.to_string(),
         line,
