@@ -195,9 +195,9 @@ fn band_deck_builtin_and_dakota_agree_and_match_the_exact_lattice() {
     assert!(md.contains("(calib_band_fit.png)"), "{md}");
 }
 
-/// Setup errors and physical failures of the band responses, without a simulation: no band
-/// frequencies is a setup error naming the key (no results file), a frequency above the S
-/// cut-off for the inputs is `FAIL`.
+/// Setup errors and physical failures of the band responses: no band frequencies is a setup
+/// error naming the key (no results file); a frequency with no measurable S for the inputs
+/// (past the rotational resonance) is `FAIL`.
 #[test]
 fn band_responses_refuse_a_missing_band_and_fail_above_the_cut_off() {
     let dir = case();
@@ -211,7 +211,7 @@ fn band_responses_refuse_a_missing_band_and_fail_above_the_cut_off() {
              0 derivative_variables\n0 analysis_components\n1 eval_id\n0 metadata\n"
         )
     };
-    std::fs::write(dir.path().join("p.in"), params(0.1, 9.0)).unwrap();
+    std::fs::write(dir.path().join("p.in"), params(0.01, 0.5)).unwrap();
     let o = mlsm()
         .current_dir(dir.path())
         .args(["dakota", "--config", "no_band.toml", "p.in", "r0.out"])
@@ -224,7 +224,10 @@ fn band_responses_refuse_a_missing_band_and_fail_above_the_cut_off() {
         "{err}"
     );
     assert!(!dir.path().join("r0.out").exists());
-    // I = 9 mg·mm² at ξ = 0.1 puts the S cut-off below 2 MHz on this lattice.
+    // ξ = 0.01, I = 0.5 mg·mm² put Ω_r = √(3ξKn d²/I) at 1.63 MHz on this lattice: at 2 MHz
+    // there is no propagating S packet to measure (either the frequency is refused as above
+    // the S branch's cut-off before any run, or the branch is so flat there that no S window
+    // fits the record): a physical failure.
     let o = mlsm()
         .current_dir(dir.path())
         .args([
@@ -239,5 +242,8 @@ fn band_responses_refuse_a_missing_band_and_fail_above_the_cut_off() {
     let err = text(&o).1;
     let r = std::fs::read_to_string(dir.path().join("r1.out")).unwrap();
     assert!(r.starts_with("FAIL"), "{r}\n{err}");
-    assert!(err.contains("cut-off"), "{err}");
+    assert!(
+        err.contains("cut-off") || err.contains("no S phase velocity at 2 MHz"),
+        "{err}"
+    );
 }

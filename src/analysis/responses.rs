@@ -20,8 +20,9 @@
 //! of centre frequency f, period and delay 1/f, the duration raised until the S window of the
 //! farthest receiver has passed), each measured by [`super::dispersion::phase_at_source_frequency`],
 //! the same measurement as the `*_phase*` responses. The driver makes them (crate::driver); a
-//! frequency at or above the lower S branch's cut-off for the evaluation's inputs is a
-//! physical failure (`FAIL`).
+//! frequency at or above the lower S branch's cut-off for the evaluation's inputs, or one where
+//! the S branch is so flat that no receiver's S window fits the record, is a physical failure
+//! (`FAIL`).
 //!
 //! The phase velocities come from [`super::dispersion::phase_at_source_frequency`]: the
 //! windowed Fourier phase at f along the buried ray, its least-squares slope k, c = 2πf/k.

@@ -201,7 +201,7 @@ pub fn study(input: &BandFitInput) -> Result<StudyOutput, ReproduceError> {
             .join(", "),
         input.deck.name
     );
-    let mut head = String::from("| solver | stop | evaluations |");
+    let mut head = String::from("| solver | stop | tabular rows |");
     let mut rule = String::from("|---|---|---|");
     for d in &descs {
         let _ = write!(head, " {} |", if d == "inertia" { "I (mg·mm²)" } else { d });
