@@ -83,7 +83,7 @@ enum Command {
     /// ω(k), the Eq. 32 fit, Bloch and MCST curves.
     Dispersion(dispersion::DispersionArgs),
     /// Reproduce the paper: every study's tables, figures (PNG, SVG, data) and REPORT.md.
-    Reproduce(reproduce::ReproduceArgs),
+    Reproduce(Box<reproduce::ReproduceArgs>),
 }
 
 #[derive(Args, Debug)]
@@ -367,7 +367,7 @@ pub fn main() -> i32 {
         Command::Plot(a) => plot::run(a),
         Command::Theory(a) => theory::run(a),
         Command::Dispersion(a) => dispersion::run(a),
-        Command::Reproduce(a) => reproduce::run(a),
+        Command::Reproduce(a) => reproduce::run(*a),
     };
     match result {
         Ok(()) => 0,

@@ -18,7 +18,7 @@ use std::fmt::Write as _;
 
 use serde_json::Value;
 
-use super::history::{bad, parse_tabular, Solver, SolverRun, TextFile};
+use super::history::{bad, run_tabular, Solver, SolverRun, TextFile};
 use super::report::fmt_sig;
 use super::{NamedFigure, ReportRow, ReproduceError, StudyOutput, Table};
 use crate::dakota::deck::parse_deck;
@@ -67,17 +67,7 @@ pub fn optimum(
     descs: &[String],
     n_terms: usize,
 ) -> Result<BandOptimum, ReproduceError> {
-    let tab = parse_tabular(&run.tabular.name, &run.tabular.text, descs.len())?;
-    if tab.variables != descs {
-        return Err(bad(
-            &run.tabular.name,
-            1,
-            format!(
-                "variable columns {:?} differ from the deck's {:?}",
-                tab.variables, descs
-            ),
-        ));
-    }
+    let tab = run_tabular(run, descs)?;
     if tab.responses.len() != n_terms {
         return Err(bad(
             &run.tabular.name,

@@ -95,6 +95,23 @@ pub fn parse_tabular(name: &str, text: &str, n_vars: usize) -> Result<Tabular, R
     read_tabular(text, n_vars).map_err(|e| bad(name, e.line, e.message))
 }
 
+/// A run's tabular file, parsed, with its variable columns checked against the deck's
+/// descriptors (also the band-fit study's).
+pub(super) fn run_tabular(run: &SolverRun, descs: &[String]) -> Result<Tabular, ReproduceError> {
+    let tab = parse_tabular(&run.tabular.name, &run.tabular.text, descs.len())?;
+    if tab.variables != descs {
+        return Err(bad(
+            &run.tabular.name,
+            1,
+            format!(
+                "variable columns {:?} differ from the deck's {:?}",
+                tab.variables, descs
+            ),
+        ));
+    }
+    Ok(tab)
+}
+
 /// What a summary JSON says.
 #[derive(Debug, Clone, PartialEq, Default)]
 struct SummaryInfo {
@@ -179,17 +196,7 @@ pub fn study(input: &HistoryInput) -> Result<StudyOutput, ReproduceError> {
         .collect();
     let mut table_rows = Vec::new();
     for (ri, run) in input.runs.iter().enumerate() {
-        let tab = parse_tabular(&run.tabular.name, &run.tabular.text, nv)?;
-        if tab.variables != descs {
-            return Err(bad(
-                &run.tabular.name,
-                1,
-                format!(
-                    "variable columns {:?} differ from the deck's {:?}",
-                    tab.variables, descs
-                ),
-            ));
-        }
+        let tab = run_tabular(run, &descs)?;
         let color = PALETTE[ri % PALETTE.len()];
         let marker = [Marker::Circle, Marker::Square][ri % 2];
         let label = run.solver.label();
