@@ -84,7 +84,8 @@ pub struct HistoryInput {
     pub base_config: Option<TextFile>,
 }
 
-fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
+/// A bad input file's error (also the band-fit study's).
+pub(super) fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
     ReproduceError::Input {
         file: file.to_string(),
         line,
@@ -95,6 +96,23 @@ fn bad(file: &str, line: usize, message: impl Into<String>) -> ReproduceError {
 /// Parse Dakota's annotated tabular format ([`read_tabular`]); errors name the file `name`.
 pub fn parse_tabular(name: &str, text: &str, n_vars: usize) -> Result<Tabular, ReproduceError> {
     read_tabular(text, n_vars).map_err(|e| bad(name, e.line, e.message))
+}
+
+/// A run's tabular file, parsed, with its variable columns checked against the deck's
+/// descriptors (also the band-fit study's).
+pub(super) fn run_tabular(run: &SolverRun, descs: &[String]) -> Result<Tabular, ReproduceError> {
+    let tab = parse_tabular(&run.tabular.name, &run.tabular.text, descs.len())?;
+    if tab.variables != descs {
+        return Err(bad(
+            &run.tabular.name,
+            1,
+            format!(
+                "variable columns {:?} differ from the deck's {:?}",
+                tab.variables, descs
+            ),
+        ));
+    }
+    Ok(tab)
 }
 
 /// What a summary JSON says.
@@ -182,17 +200,7 @@ pub fn study(input: &HistoryInput) -> Result<StudyOutput, ReproduceError> {
         .collect();
     let mut table_rows = Vec::new();
     for (ri, run) in input.runs.iter().enumerate() {
-        let tab = parse_tabular(&run.tabular.name, &run.tabular.text, nv)?;
-        if tab.variables != descs {
-            return Err(bad(
-                &run.tabular.name,
-                1,
-                format!(
-                    "variable columns {:?} differ from the deck's {:?}",
-                    tab.variables, descs
-                ),
-            ));
-        }
+        let tab = run_tabular(run, &descs)?;
         let color = PALETTE[ri % PALETTE.len()];
         let marker = [Marker::Circle, Marker::Square][ri % 2];
         let label = run.solver.label();

@@ -16,6 +16,7 @@
 //!   their stop band and static constants, from the same runs' best points;
 //! - [`report`]: the comparison table and `REPORT.md` text.
 
+pub mod band_fit;
 pub mod calib_band;
 pub mod common;
 pub mod dispersion_fig;
