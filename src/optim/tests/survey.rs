@@ -96,7 +96,11 @@ fn trace_one() {
     let (p, x0): (Box<dyn crate::optim::Residuals>, Vec<f64>) =
         if let Ok(id) = std::env::var("OPTIM_MGH") {
             let id: usize = id.parse().unwrap();
-            let p = problems().into_iter().find(|p| p.id == id).unwrap();
+            let mut p = problems().into_iter().find(|p| p.id == id).unwrap();
+            if let Some(n) = std::env::var("OPTIM_MGH_N").ok().and_then(|v| v.parse().ok()) {
+                p.n = n;
+                p.x0 = vec![0.0; n];
+            }
             let x0 = p.x0.clone();
             (Box::new(p), x0)
         } else if let Ok(case) = std::env::var("OPTIM_NIST") {
