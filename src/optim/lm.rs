@@ -34,27 +34,8 @@ const SWITCH_FUZZ: f64 = 1.5;
 /// on the cases both solvers solve `tight` 9,669 → 9,273, `tight-central`
 /// 17,411 → 16,812, `defaults` 4,201 → 4,009, nothing lost, Bennett5 380 /
 /// 352 → 194 / 155 (`tight`), but MGH17 start 1 `tight-central` 850 →
-/// 2,331. Not adopted: with the NL2SOL start below it changes nothing.
-/// This cap holds in the attempt started with MINPACK's scale
-/// ([`StartScaling::ColumnNorms`]); see
-/// [`MAX_RADIUS_INCREASES_NL2SOL_START`] for the other.
+/// 2,331. Kept out until the deck table (docs/nist.md) is re-run with it.
 const MAX_RADIUS_INCREASES: i32 = 2;
-/// The cap on radius increases per iteration in the attempt started with
-/// NL2SOL's scale and radius ([`StartScaling::Nl2sol`]), whose absolute first
-/// radius 1/1.1 is far below the problem's scale when the residuals are
-/// large (NIST MGH10: ‖r₀‖ ≈ 6.7e7), so that the radius must grow by many
-/// factors of 4 within an iteration, as NL2SOL (no cap) lets it. Swept on
-/// the survey of `src/optim/tests/survey.rs` (with the second chance of
-/// [`second_chance`]; total evaluations on the cases both solvers solve
-/// `tight` / `tight-central` / `defaults`, cases lost in all three): 2 →
-/// 9,023 / 16,610 / 3,902, MGH10 start 1 (the first attempt ends at the
-/// iteration limit instead of in singular convergence); 3 → 8,930 /
-/// 16,399 / 3,892, MGH10 and MGH17 start 1; 4 → 8,900 / 16,289 / 3,871,
-/// MGH10 start 1; 5 → 8,825 / 16,179 / 3,861, none; 6 → 8,900 / 16,342 /
-/// 3,880, none; **7, 8, 10 → 8,878 / 16,248 / 3,880, none**; 12 and
-/// unlimited → the same totals, MGH10 start 1 (iteration limit again).
-/// Bennett5 takes 34 / 27 evaluations for every value.
-const MAX_RADIUS_INCREASES_NL2SOL_START: i32 = 8;
 /// NL2SOL's `TUNER1`: a step with `ρ ≤ 0.1` is poor.
 const POOR_RATIO: f64 = 0.1;
 /// Geodesic acceleration (Transtrum & Sethna 2012, "Improvements to the
@@ -105,8 +86,6 @@ const INITIAL_RADIUS_FACTOR: f64 = 0.1;
 /// 60, **0.3 → 54 / 60**, 0.5 → 54 / 64, 0.7 → 54 / 66, 1/1.1 → 58.5 / 66,
 /// 1.5 → 57.5 / 78.
 const INITIAL_RADIUS_FLOOR: f64 = 0.3;
-/// NL2SOL's first radius `LMAX0/(1 + PHMXFC)` (`LMAX0 = 1`, `PHMXFC = 0.1`).
-const NL2SOL_INITIAL_RADIUS: f64 = 1.0 / 1.1;
 
 /// The bounded Levenberg–Marquardt solver: holds validated settings; the
 /// problem and the iteration state are separate.
@@ -144,22 +123,7 @@ impl Solver {
         O: Observer + ?Sized,
     {
         validate_input(problem, x0, bounds, &self.settings)?;
-        let mut run = Run::new(problem, bounds, &self.settings, x0.len());
-        let first = run.solve(x0, observer, StartScaling::Nl2sol);
-        if !second_chance(&first.termination) {
-            return Ok(first);
-        }
-        let second = run.solve(x0, observer, StartScaling::ColumnNorms);
-        let better = match (first.cost, second.cost) {
-            (Some(a), Some(b)) if a < b => first,
-            _ => second,
-        };
-        Ok(Report {
-            iterations: run.iterations,
-            jacobian_evaluations: run.jacobian_evaluations,
-            evaluations: run.counts,
-            ..better
-        })
+        Ok(Run::new(problem, bounds, &self.settings, x0.len()).solve(x0, observer))
     }
 }
 
@@ -171,46 +135,6 @@ pub fn minimize<P: Residuals + ?Sized>(
     settings: &Settings,
 ) -> Result<Report, OptimError> {
     Solver::new(settings.clone())?.minimize(problem, x0, bounds, &mut NoObserver)
-}
-
-/// The scale and radius of the first iteration.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum StartScaling {
-    /// NL2SOL's (`DD7UPD`, `DG7LIT`): `D` the column maxima `max_k |J_kj|`
-    /// and the absolute radius `LMAX0/(1 + PHMXFC)` = 1/1.1; from the second
-    /// iteration on the column norms, with `Δ` carried over in proportion
-    /// to `‖D s‖` of the first step.
-    Nl2sol,
-    /// MINPACK's: `D` the column norms, `Δ₀ = max(0.1‖D x₀‖, 0.3)`.
-    ColumnNorms,
-}
-
-/// Whether a first attempt (started with [`StartScaling::Nl2sol`]) that
-/// ended this way is run again from the start with
-/// [`StartScaling::ColumnNorms`] (the evaluations of both attempts count,
-/// `r(x₀)` and `J(x₀)` are not evaluated again, the iteration and evaluation
-/// limits are shared, and the attempt that ends lower is reported).
-///
-/// NL2SOL's first iteration (column maxima, small absolute radius) keeps
-/// Bennett5's first steps on the side of its curved valley that leads to
-/// the solution (34 / 27 evaluations from start 1 / 2 against Dakota's 38 /
-/// 26; MINPACK's scale and relative radius take 380 / 352 along the
-/// valley), but sends NIST MGH10 start 1 into singular convergence at
-/// f ≈ 3.9e9 (`b₂ ≈ −3.3e6`) and BoxBOD start 1 into false convergence at
-/// `b₂ ≈ 38.7`, where `J` vanishes. Neither diagnosis is a solution, so
-/// both are restarted from `x₀` the MINPACK way, which solves them. The cost
-/// falls where a singular or false convergence is the true outcome: the
-/// rank-deficient MGH 33 / 34 (`tight`: 21 → 29, 15 → 35 evaluations) and
-/// Watson with n = 12, which ends in false convergence at its minimum (188 →
-/// 408, Dakota 169). Survey, `tight` / `tight-central` / `defaults`
-/// (totals over the cases both solvers solve; none lost): 9,669 / 17,411 /
-/// 4,201 before, 8,878 / 16,248 / 3,880 with it; on singular convergence
-/// only, BoxBOD start 1 is lost (8,815 / 16,149 / 3,880).
-fn second_chance(t: &Termination) -> bool {
-    matches!(
-        t,
-        Termination::SingularConvergence | Termination::FalseConvergence
-    )
 }
 
 fn validate_input<P: Residuals + ?Sized>(
@@ -482,12 +406,6 @@ impl Model {
 /// `x_conv_tol` relative to itself, which is what "relative change in x" means
 /// for each identified input; it is invariant to the units of each
 /// parameter, as `RELDX` is.
-/// `‖D v‖`.
-fn scaled_norm(v: &[f64], diag: &[f64]) -> f64 {
-    let dv: Vec<f64> = v.iter().zip(diag).map(|(a, d)| a * d).collect();
-    enorm(&dv)
-}
-
 fn reldx(x: &[f64], x1: &[f64]) -> f64 {
     let mut worst = 0.0_f64;
     for (&a, &b) in x.iter().zip(x1) {
@@ -645,9 +563,6 @@ struct Run<'a, P: ?Sized> {
     /// Typical magnitude of each parameter for the FD step floor: `|x₀_j|`,
     /// or 1 where the start is 0 (see [`fd`]).
     typical: Vec<f64>,
-    /// `r(x₀)` and `J(x₀)` of the first attempt, reused by the second (the
-    /// evaluation cache of `mlsm calibrate` would serve them too).
-    start: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl<'a, P: Residuals + ?Sized> Run<'a, P> {
@@ -662,7 +577,6 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             jacobian_evaluations: 0,
             iterations: 0,
             typical: Vec::new(),
-            start: None,
         }
     }
 
@@ -715,27 +629,11 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             .collect()
     }
 
-    fn solve<O: Observer + ?Sized>(
-        &mut self,
-        x0: &[f64],
-        observer: &mut O,
-        scaling: StartScaling,
-    ) -> Report {
+    fn solve<O: Observer + ?Sized>(mut self, x0: &[f64], observer: &mut O) -> Report {
         let (n, m, s) = (self.n, self.m, self.s);
         let mut x = x0.to_vec();
         self.typical = fd::typical_magnitudes(x0);
-        let mut jac = vec![0.0; m * n];
-        let mut jac_current = false;
-        let restarted = self.start.is_some();
-        let start = match self.start.take() {
-            Some((r0, j0)) => {
-                jac.copy_from_slice(&j0);
-                jac_current = true;
-                Ok(r0)
-            }
-            None => self.eval(&x),
-        };
-        let mut r = match start {
+        let mut r = match self.eval(&x) {
             Ok(r) => r,
             Err(message) => {
                 return Report {
@@ -753,23 +651,19 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             }
         };
         let mut fnorm = enorm(&r);
-        if !restarted {
-            observer.observe(&IterationRecord {
-                iteration: 0,
-                x: &x,
-                cost: 0.5 * fnorm * fnorm,
-                residual_norm: fnorm,
-                lm_parameter: 0.0,
-                trust_radius: 0.0,
-                ratio: 0.0,
-                evaluations: self.counts,
-            });
-        }
+        observer.observe(&IterationRecord {
+            iteration: 0,
+            x: &x,
+            cost: 0.5 * fnorm * fnorm,
+            residual_norm: fnorm,
+            lm_parameter: 0.0,
+            trust_radius: 0.0,
+            ratio: 0.0,
+            evaluations: self.counts,
+        });
 
-        let max_radius_increases = match scaling {
-            StartScaling::Nl2sol => MAX_RADIUS_INCREASES_NL2SOL_START,
-            StartScaling::ColumnNorms => MAX_RADIUS_INCREASES,
-        };
+        let mut jac = vec![0.0; m * n];
+        let mut jac_current = false;
         let mut diag = vec![0.0; n];
         let mut first = true;
         let mut delta = 0.0;
@@ -795,23 +689,11 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     break Termination::JacobianEvaluationFailed { message };
                 }
                 jac_current = true;
-                if self.start.is_none() && x == x0 {
-                    self.start = Some((r.clone(), jac.clone()));
-                }
             }
-            // Scaling: column norms of J, never decreasing (MINPACK mode 1);
-            // NL2SOL's column maxima in its first iteration.
-            let nl2sol_first = first && scaling == StartScaling::Nl2sol;
-            let rescale = !first && scaling == StartScaling::Nl2sol && self.iterations == 1;
-            let ds_old = pending.as_ref().map(|l| scaled_norm(&l.step, &diag));
+            // Scaling: column norms of J, never decreasing (MINPACK mode 1).
             for j in 0..n {
-                let col = &jac[j * m..(j + 1) * m];
-                let cn = if nl2sol_first {
-                    col.iter().fold(0.0_f64, |a, v| a.max(v.abs()))
-                } else {
-                    enorm(col)
-                };
-                diag[j] = if first || rescale {
+                let cn = enorm(&jac[j * m..(j + 1) * m]);
+                diag[j] = if first {
                     if cn == 0.0 {
                         1.0
                     } else {
@@ -821,22 +703,12 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     diag[j].max(cn)
                 };
             }
-            if rescale {
-                if let (Some(old), Some(l)) = (ds_old, pending.as_ref()) {
-                    let new = scaled_norm(&l.step, &diag);
-                    if old > 0.0 && new > 0.0 {
-                        delta *= new / old;
-                    }
-                }
-            }
-            let xnorm = scaled_norm(&x, &diag);
+            let dx: Vec<f64> = x.iter().zip(&diag).map(|(a, d)| a * d).collect();
+            let xnorm = enorm(&dx);
             if first {
-                delta = match (s.initial_trust_radius, scaling) {
-                    (Some(d), _) => d,
-                    (None, StartScaling::Nl2sol) => NL2SOL_INITIAL_RADIUS,
-                    (None, StartScaling::ColumnNorms) => {
-                        (INITIAL_RADIUS_FACTOR * xnorm).max(INITIAL_RADIUS_FLOOR)
-                    }
+                delta = match s.initial_trust_radius {
+                    Some(d) => d,
+                    None => (INITIAL_RADIUS_FACTOR * xnorm).max(INITIAL_RADIUS_FLOOR),
                 };
             }
             let g = jt_mul(&jac, m, n, &r);
@@ -1180,7 +1052,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     || rfc
                     || clamped
                     || !newton_far
-                    || radinc >= max_radius_increases
+                    || radinc >= MAX_RADIUS_INCREASES
                 {
                     break 'trial kept(grown, false, false);
                 }

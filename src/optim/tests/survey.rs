@@ -4,7 +4,7 @@
 //! line per variant and case, `variant case evals solved f`: the same
 //! numbers the decks give through the binary (`docs/nist.md`), in a
 //! second; also Watson with n = 9 and 12, which no deck runs. `OPTIM_MGH=ID` or `OPTIM_NIST=NAME/START` prints the iterations
-//! of one case.
+//! of one case (`OPTIM_MGH_N=12` with `OPTIM_MGH=20`: Watson with n = 12).
 
 use super::mgh::problems;
 use super::nist::{load, NAMES};
@@ -97,7 +97,10 @@ fn trace_one() {
         if let Ok(id) = std::env::var("OPTIM_MGH") {
             let id: usize = id.parse().unwrap();
             let mut p = problems().into_iter().find(|p| p.id == id).unwrap();
-            if let Some(n) = std::env::var("OPTIM_MGH_N").ok().and_then(|v| v.parse().ok()) {
+            if let Some(n) = std::env::var("OPTIM_MGH_N")
+                .ok()
+                .and_then(|v| v.parse().ok())
+            {
                 p.n = n;
                 p.x0 = vec![0.0; n];
             }
