@@ -145,14 +145,8 @@ impl Lattice {
         lat.nodes.reserve(nx * ny);
         // Row by row, with the positions of `position` (the same expressions, so the same bits)
         // and the neighbour offsets of the row's shift: no index division per node.
-        let row_spacing = lat.row_spacing();
         for j in 0..ny {
-            let shift = if lat.row_shifted(j as isize) {
-                0.5 * d
-            } else {
-                0.0
-            };
-            let y = y0 + j as f64 * row_spacing;
+            let (shift, y) = lat.row_frame(j as isize);
             for i in 0..nx {
                 let p = lat.index(i, j);
                 let x = x0 + i as f64 * d + shift;
@@ -219,15 +213,20 @@ impl Lattice {
     /// Position (mm) of a padded index.
     pub fn position(&self, p: usize) -> (f64, f64) {
         let (i, j) = self.coords(p);
+        let (shift, y) = self.row_frame(j);
+        (self.x0 + i as f64 * self.d + shift, y)
+    }
+
+    /// Row `j`'s shift (mm, 0 or d/2) and height y (mm): node i of the row is at
+    /// x = x0 + i d + shift. Every position in this module is computed from it.
+    #[inline]
+    fn row_frame(&self, j: isize) -> (f64, f64) {
         let shift = if self.row_shifted(j) {
             0.5 * self.d
         } else {
             0.0
         };
-        (
-            self.x0 + i as f64 * self.d + shift,
-            self.y0 + j as f64 * self.row_spacing(),
-        )
+        (shift, self.y0 + j as f64 * self.row_spacing())
     }
 
     /// Every node with its position (mm), in index order: the values of [`Lattice::position`],
@@ -238,12 +237,7 @@ impl Lattice {
 
     /// The nodes of row `j` (0 ≤ j < ny) with their positions, as [`Lattice::nodes_with_positions`].
     pub fn row_nodes(&self, j: usize) -> impl Iterator<Item = (usize, f64, f64)> + '_ {
-        let shift = if self.row_shifted(j as isize) {
-            0.5 * self.d
-        } else {
-            0.0
-        };
-        let y = self.y0 + j as f64 * self.row_spacing();
+        let (shift, y) = self.row_frame(j as isize);
         let first = self.index(0, j);
         (0..self.nx).filter_map(move |i| {
             let p = first + i;

@@ -62,10 +62,7 @@ impl PerNode {
     /// The value at padded index `p`.
     #[inline]
     pub fn at(&self, p: usize) -> f64 {
-        match self {
-            PerNode::Uniform(v) => *v,
-            PerNode::Values(v) => v[p],
-        }
+        self.view().at(p)
     }
 
     /// A borrowed view, as [`record::step_factors`] takes it.

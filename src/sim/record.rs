@@ -157,18 +157,16 @@ fn record_on_worker<S: Stepper>(
             next_snap += 1;
         }
     };
-    let energy_every = if plan.energy_samples == 0 {
-        u64::MAX
-    } else {
-        (steps / plan.energy_samples as u64).max(1)
-    };
+    // Energy every this many steps, from step 0; none when no samples are asked for.
+    let energy_every =
+        (plan.energy_samples > 0).then(|| (steps / plan.energy_samples as u64).max(1));
     let mut energy = Vec::new();
     sample(sim, &mut times, &mut data);
     take_snapshots(sim, &mut snapshots);
     let t_loop = Instant::now();
     let report_every = (steps / 200).max(1);
     for n in 0..steps {
-        if plan.energy_samples > 0 && n % energy_every == 0 {
+        if energy_every.is_some_and(|e| n % e == 0) {
             energy.push(sim.step_with_energy());
         } else {
             sim.step();
