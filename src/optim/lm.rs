@@ -34,8 +34,30 @@ const SWITCH_FUZZ: f64 = 1.5;
 /// on the cases both solvers solve `tight` 9,669 → 9,273, `tight-central`
 /// 17,411 → 16,812, `defaults` 4,201 → 4,009, nothing lost, Bennett5 380 /
 /// 352 → 194 / 155 (`tight`), but MGH17 start 1 `tight-central` 850 →
-/// 2,331. Kept out until the deck table (docs/nist.md) is re-run with it.
+/// 2,331. Not adopted: with the NL2SOL start below it loses MGH17 start 1.
+/// This cap holds in the attempt started with MINPACK's scale
+/// ([`StartScaling::ColumnNorms`]); see
+/// [`MAX_RADIUS_INCREASES_NL2SOL_START`] for the other.
 const MAX_RADIUS_INCREASES: i32 = 2;
+/// The cap on radius increases per iteration in the attempt started with
+/// NL2SOL's scale and radius ([`StartScaling::Nl2sol`]), whose absolute first
+/// radius 1/1.1 is far below the problem's scale when the residuals are
+/// large (NIST MGH10: ‖r₀‖ ≈ 6.7e7), so that the radius must grow by many
+/// factors of 4 within an iteration, as NL2SOL (no cap) lets it. Swept on
+/// the survey of `src/optim/tests/survey.rs` (with the second chance of
+/// [`second_chance`]; total evaluations on the cases both solvers solve
+/// `tight` / `tight-central` / `defaults`, cases lost in all three): 2 →
+/// 9,023 / 16,610 / 3,902, MGH10 start 1 (the first attempt ends at the
+/// iteration limit instead of in singular convergence); 3 → 8,930 /
+/// 16,399 / 3,892, MGH10 and MGH17 start 1; 4 → 8,900 / 16,289 / 3,871,
+/// MGH10 start 1; 5 → 8,825 / 16,179 / 3,861, none; 6 → 8,900 / 16,342 /
+/// 3,880, none; **7, 8, 10 → 8,878 / 16,248 / 3,880, none**; 12 and
+/// unlimited → the same totals, MGH10 start 1 (iteration limit again).
+/// Bennett5 takes 34 / 27 evaluations for every value. Re-measured with the
+/// first-radius exception of [`nl2sol_first_radius`] and the bend after a
+/// rejected trial: 2 → MGH10 and MGH17 start 1 lost, 4 → MGH10 start 1
+/// lost, **8 → 8,686 / 15,803 / 3,698, none**.
+const MAX_RADIUS_INCREASES_NL2SOL_START: i32 = 8;
 /// NL2SOL's `TUNER1`: a step with `ρ ≤ 0.1` is poor.
 const POOR_RATIO: f64 = 0.1;
 /// Geodesic acceleration (Transtrum & Sethna 2012, "Improvements to the
@@ -71,6 +93,9 @@ const FAILURE_SHRINK: f64 = 0.25;
 /// 0.12 MGH17 start 1; **0.1 → 9,669 (380 / 352)** and 0.11 → 9,394
 /// (351 / 380) lose none. Bennett5's count is a matter of which side of its
 /// valley the first steps land on, and so are those losses (docs/nist.md).
+/// These sweeps are of the rule alone; it is now the rule of the second
+/// attempt ([`second_chance`]) and the bound under which the first attempt
+/// takes a Gauss–Newton step ([`nl2sol_first_radius`]).
 const INITIAL_RADIUS_FACTOR: f64 = 0.1;
 /// Floor of `Δ₀` in the scaled norm `‖D s‖`, which has the units of the
 /// residuals (`D` holds the column norms of `J`): NL2SOL's own initial bound
@@ -86,6 +111,8 @@ const INITIAL_RADIUS_FACTOR: f64 = 0.1;
 /// 60, **0.3 → 54 / 60**, 0.5 → 54 / 64, 0.7 → 54 / 66, 1/1.1 → 58.5 / 66,
 /// 1.5 → 57.5 / 78.
 const INITIAL_RADIUS_FLOOR: f64 = 0.3;
+/// NL2SOL's first radius `LMAX0/(1 + PHMXFC)` (`LMAX0 = 1`, `PHMXFC = 0.1`).
+const NL2SOL_INITIAL_RADIUS: f64 = 1.0 / 1.1;
 
 /// The bounded Levenberg–Marquardt solver: holds validated settings; the
 /// problem and the iteration state are separate.
@@ -123,7 +150,22 @@ impl Solver {
         O: Observer + ?Sized,
     {
         validate_input(problem, x0, bounds, &self.settings)?;
-        Ok(Run::new(problem, bounds, &self.settings, x0.len()).solve(x0, observer))
+        let mut run = Run::new(problem, bounds, &self.settings, x0.len());
+        let first = run.solve(x0, observer, StartScaling::Nl2sol);
+        if !second_chance(&first.termination) {
+            return Ok(first);
+        }
+        let second = run.solve(x0, observer, StartScaling::ColumnNorms);
+        let better = match (first.cost, second.cost) {
+            (Some(a), Some(b)) if a < b => first,
+            _ => second,
+        };
+        Ok(Report {
+            iterations: run.iterations,
+            jacobian_evaluations: run.jacobian_evaluations,
+            evaluations: run.counts,
+            ..better
+        })
     }
 }
 
@@ -135,6 +177,68 @@ pub fn minimize<P: Residuals + ?Sized>(
     settings: &Settings,
 ) -> Result<Report, OptimError> {
     Solver::new(settings.clone())?.minimize(problem, x0, bounds, &mut NoObserver)
+}
+
+/// The scale and radius of the first iteration.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum StartScaling {
+    /// NL2SOL's (`DD7UPD`, `DG7LIT`): `D` the column maxima `max_k |J_kj|`
+    /// and the absolute radius `LMAX0/(1 + PHMXFC)` = 1/1.1; from the second
+    /// iteration on the column norms, with `Δ` carried over in proportion
+    /// to `‖D s‖` of the first step.
+    Nl2sol,
+    /// MINPACK's: `D` the column norms, `Δ₀ = max(0.1‖D x₀‖, 0.3)`.
+    ColumnNorms,
+}
+
+/// Whether a first attempt (started with [`StartScaling::Nl2sol`]) that
+/// ended this way is run again from the start with
+/// [`StartScaling::ColumnNorms`] (the evaluations of both attempts count,
+/// `r(x₀)` and `J(x₀)` are not evaluated again, the iteration and evaluation
+/// limits are shared, and the attempt that ends lower is reported).
+///
+/// NL2SOL's first iteration (column maxima, small absolute radius) keeps
+/// Bennett5's first steps on the side of its curved valley that leads to
+/// the solution (34 / 27 evaluations from start 1 / 2 against Dakota's 38 /
+/// 26; MINPACK's scale and relative radius take 380 / 352 along the
+/// valley), but sends NIST MGH10 start 1 into singular convergence at
+/// f ≈ 3.9e9 (`b₂ ≈ −3.3e6`) and BoxBOD start 1 into false convergence at
+/// `b₂ ≈ 38.7`, where `J` vanishes. Neither diagnosis is a solution, so
+/// both are restarted from `x₀` the MINPACK way, which solves them. The cost
+/// falls where a singular or false convergence is the true outcome: the
+/// rank-deficient MGH 33 / 34 (`tight`: 21 → 29, 15 → 35 evaluations) and
+/// Watson with n = 12, which ends in false convergence at its minimum (188 →
+/// 408, Dakota 169; 338 with the bend after a rejected trial). Survey,
+/// `tight` / `tight-central` / `defaults` (totals over the cases both
+/// solvers solve; none lost): 9,669 / 17,411 / 4,201 with MINPACK's start
+/// alone, 8,878 / 16,248 / 3,880 with it; on singular convergence only,
+/// BoxBOD start 1 is lost (8,815 / 16,149 / 3,880; with today's rules
+/// Watson n = 12 then takes 149, but BoxBOD start 1 is still lost).
+fn second_chance(t: &Termination) -> bool {
+    matches!(
+        t,
+        Termination::SingularConvergence | Termination::FalseConvergence
+    )
+}
+
+/// The first radius of the attempt started the NL2SOL way: NL2SOL's
+/// `LMAX0/(1 + PHMXFC)` = 1/1.1, unless the Gauss–Newton step (length
+/// `newton` in the scaled norm) lies within MINPACK's cautious radius
+/// `relative` = max(0.1‖D x₀‖, 0.3); then that radius, and the first step is
+/// the Gauss–Newton step. The small radius is for a linear model that
+/// extrapolates far (Bennett5's first Gauss–Newton step is far longer than
+/// it); one whose minimiser is a small relative change of `x₀` needs no
+/// growth from 1/1.1, which costs one evaluation per factor of 4 (Gauss1–3,
+/// Misra1a/b, Kirby2: NIST median 56 without the exception, 54 with it).
+/// Swept on the survey (the factor of `relative` 0.05 / 0.1 / 0.2 / 0.5 / 1,
+/// `tight` totals on the cases both solvers solve): 8,711 / 8,686 / 8,682 /
+/// 9,683 / 8,899; from 0.5 on Bennett5 start 1's Gauss–Newton step fits and
+/// is taken (927 evaluations).
+fn nl2sol_first_radius(relative: f64, newton: Option<f64>) -> f64 {
+    match newton {
+        Some(dn) if dn <= relative => relative,
+        _ => NL2SOL_INITIAL_RADIUS,
+    }
 }
 
 fn validate_input<P: Residuals + ?Sized>(
@@ -406,6 +510,12 @@ impl Model {
 /// `x_conv_tol` relative to itself, which is what "relative change in x" means
 /// for each identified input; it is invariant to the units of each
 /// parameter, as `RELDX` is.
+/// `‖D v‖`.
+fn scaled_norm(v: &[f64], diag: &[f64]) -> f64 {
+    let dv: Vec<f64> = v.iter().zip(diag).map(|(a, d)| a * d).collect();
+    enorm(&dv)
+}
+
 fn reldx(x: &[f64], x1: &[f64]) -> f64 {
     let mut worst = 0.0_f64;
     for (&a, &b) in x.iter().zip(x1) {
@@ -563,6 +673,9 @@ struct Run<'a, P: ?Sized> {
     /// Typical magnitude of each parameter for the FD step floor: `|x₀_j|`,
     /// or 1 where the start is 0 (see [`fd`]).
     typical: Vec<f64>,
+    /// `r(x₀)` and `J(x₀)` of the first attempt, reused by the second (the
+    /// evaluation cache of `mlsm calibrate` would serve them too).
+    start: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl<'a, P: Residuals + ?Sized> Run<'a, P> {
@@ -577,6 +690,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             jacobian_evaluations: 0,
             iterations: 0,
             typical: Vec::new(),
+            start: None,
         }
     }
 
@@ -629,11 +743,27 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             .collect()
     }
 
-    fn solve<O: Observer + ?Sized>(mut self, x0: &[f64], observer: &mut O) -> Report {
+    fn solve<O: Observer + ?Sized>(
+        &mut self,
+        x0: &[f64],
+        observer: &mut O,
+        scaling: StartScaling,
+    ) -> Report {
         let (n, m, s) = (self.n, self.m, self.s);
         let mut x = x0.to_vec();
         self.typical = fd::typical_magnitudes(x0);
-        let mut r = match self.eval(&x) {
+        let mut jac = vec![0.0; m * n];
+        let mut jac_current = false;
+        let restarted = self.start.is_some();
+        let start = match self.start.take() {
+            Some((r0, j0)) => {
+                jac.copy_from_slice(&j0);
+                jac_current = true;
+                Ok(r0)
+            }
+            None => self.eval(&x),
+        };
+        let mut r = match start {
             Ok(r) => r,
             Err(message) => {
                 return Report {
@@ -651,19 +781,23 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             }
         };
         let mut fnorm = enorm(&r);
-        observer.observe(&IterationRecord {
-            iteration: 0,
-            x: &x,
-            cost: 0.5 * fnorm * fnorm,
-            residual_norm: fnorm,
-            lm_parameter: 0.0,
-            trust_radius: 0.0,
-            ratio: 0.0,
-            evaluations: self.counts,
-        });
+        if !restarted {
+            observer.observe(&IterationRecord {
+                iteration: 0,
+                x: &x,
+                cost: 0.5 * fnorm * fnorm,
+                residual_norm: fnorm,
+                lm_parameter: 0.0,
+                trust_radius: 0.0,
+                ratio: 0.0,
+                evaluations: self.counts,
+            });
+        }
 
-        let mut jac = vec![0.0; m * n];
-        let mut jac_current = false;
+        let max_radius_increases = match scaling {
+            StartScaling::Nl2sol => MAX_RADIUS_INCREASES_NL2SOL_START,
+            StartScaling::ColumnNorms => MAX_RADIUS_INCREASES,
+        };
         let mut diag = vec![0.0; n];
         let mut first = true;
         let mut delta = 0.0;
@@ -689,11 +823,23 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     break Termination::JacobianEvaluationFailed { message };
                 }
                 jac_current = true;
+                if self.start.is_none() && x == x0 {
+                    self.start = Some((r.clone(), jac.clone()));
+                }
             }
-            // Scaling: column norms of J, never decreasing (MINPACK mode 1).
+            // Scaling: column norms of J, never decreasing (MINPACK mode 1);
+            // NL2SOL's column maxima in its first iteration.
+            let nl2sol_first = first && scaling == StartScaling::Nl2sol;
+            let rescale = !first && scaling == StartScaling::Nl2sol && self.iterations == 1;
+            let ds_old = pending.as_ref().map(|l| scaled_norm(&l.step, &diag));
             for j in 0..n {
-                let cn = enorm(&jac[j * m..(j + 1) * m]);
-                diag[j] = if first {
+                let col = &jac[j * m..(j + 1) * m];
+                let cn = if nl2sol_first {
+                    col.iter().fold(0.0_f64, |a, v| a.max(v.abs()))
+                } else {
+                    enorm(col)
+                };
+                diag[j] = if first || rescale {
                     if cn == 0.0 {
                         1.0
                     } else {
@@ -703,13 +849,21 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     diag[j].max(cn)
                 };
             }
-            let dx: Vec<f64> = x.iter().zip(&diag).map(|(a, d)| a * d).collect();
-            let xnorm = enorm(&dx);
+            if rescale {
+                if let (Some(old), Some(l)) = (ds_old, pending.as_ref()) {
+                    let new = scaled_norm(&l.step, &diag);
+                    if old > 0.0 && new > 0.0 {
+                        delta *= new / old;
+                    }
+                }
+            }
+            let xnorm = scaled_norm(&x, &diag);
             if first {
-                delta = match s.initial_trust_radius {
-                    Some(d) => d,
-                    None => (INITIAL_RADIUS_FACTOR * xnorm).max(INITIAL_RADIUS_FLOOR),
-                };
+                // NL2SOL's start lowers this to its own radius below, once
+                // the Gauss–Newton step is known.
+                delta = s
+                    .initial_trust_radius
+                    .unwrap_or((INITIAL_RADIUS_FACTOR * xnorm).max(INITIAL_RADIUS_FLOOR));
             }
             let g = jt_mul(&jac, m, n, &r);
             // Secant update of S with the new Jacobian (NL2SOL DG7LIT):
@@ -755,6 +909,11 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                 smat: &smat,
             };
             let mut model = Model::new(&input, free, kind);
+            // NL2SOL's small first radius, unless the Gauss–Newton step at
+            // x₀ lies within MINPACK's cautious one (see `nl2sol_first_radius`).
+            if first && scaling == StartScaling::Nl2sol && s.initial_trust_radius.is_none() {
+                delta = nl2sol_first_radius(delta, model.newton_norm());
+            }
 
             // Singular convergence: only meaningful when the Gauss–Newton
             // step is longer than the test radius (λ > 0 for it); otherwise
@@ -1003,6 +1162,21 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     if rfc {
                         break 'outer Termination::RelativeFunctionConvergence;
                     }
+                    // A straight trial that climbed a valley wall measured
+                    // the bend along its own direction: the shorter trials
+                    // of this iteration are bent with its `r_ss` (the same
+                    // estimate as above, from the nearest trial in that
+                    // direction). Survey totals, `tight` / `tight-central` /
+                    // `defaults`, none lost either way: MINPACK's start
+                    // alone 9,687 / 17,441 / 4,201 → 8,905 / 15,923 /
+                    // 3,736 (Bennett5 380 / 352 → 145 / 99, Watson n = 12
+                    // 233 → 202); with the NL2SOL start as now 8,777 /
+                    // 16,077 / 3,829 → 8,686 / 15,803 / 3,698 (Watson
+                    // n = 12 408 → 338).
+                    if !corrected && actual.is_finite() {
+                        curv = Some(Curvature::new(&r1, &r, &js_act, &step));
+                        valley = true;
+                    }
                     delta = shrink * pnorm;
                     par /= shrink;
                     radinc -= 1;
@@ -1052,7 +1226,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     || rfc
                     || clamped
                     || !newton_far
-                    || radinc >= MAX_RADIUS_INCREASES
+                    || radinc >= max_radius_increases
                 {
                     break 'trial kept(grown, false, false);
                 }
@@ -1074,7 +1248,10 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             // bend on for the next iteration also after a bent step with
             // ρ > 0.98 (no rejection) takes Bennett5 to 161 / 126 and the
             // survey total to 8,860 but loses MGH17 start 1 (with ρ > 0.5
-            // … 0.99 too; see docs/nist.md).
+            // … 0.99 too; see docs/nist.md); keeping it on after every
+            // iteration (NL2SOL's start without the first-radius exception,
+            // the bend after a rejected trial) loses nothing but takes
+            // Watson n = 12 to 380 evaluations, past twice Dakota's 169.
             valley = rejected && accepted.ratio > POOR_RATIO;
             curv = Some(Curvature::new(
                 &accepted.r,

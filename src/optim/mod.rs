@@ -60,9 +60,24 @@
 //! (`TUNER4`/`TUNER5`) run at the next point and double the radius when the
 //! model's gradient there was accurate (`‖D⁻¹(g₀ + H s − g)‖ ≤ ½‖D⁻¹g₀‖`) or
 //! `f` still falls steeply along the step (`gᵀs < ¾ g₀ᵀs`).
-//! `Δ₀ = max(0.1‖D x₀‖, 0.3)` (MINPACK's relative rule with `factor = 0.1`,
-//! floored by an absolute radius like NL2SOL's `LMAX0`, and at most the first
-//! step's length) unless [`Settings::initial_trust_radius`] is given.
+//!
+//! **The first iteration: NL2SOL's, with a second attempt** (unless
+//! [`Settings::initial_trust_radius`] is given). The run starts as NL2SOL
+//! does: `D` the column maxima `max_k |J_kj|` (`DD7UPD`) and the absolute
+//! radius `LMAX0/1.1` = 1/1.1, growing up to eight times fourfold within the
+//! iteration; from the second iteration on, `D` is the column norms (`Δ`
+//! carried over in proportion to `‖D s‖`). One exception: when the
+//! Gauss–Newton step at `x₀` lies within MINPACK's cautious radius
+//! `max(0.1‖D x₀‖, 0.3)`, it is taken (no growth from 1/1.1 needed). If that
+//! attempt ends in singular or false convergence, a second one starts again
+//! from `x₀` the MINPACK way (`D` the column norms, never decreasing,
+//! `Δ₀ = max(0.1‖D x₀‖, 0.3)`, at most two radius increases per iteration),
+//! reusing `r(x₀)` and `J(x₀)`; the evaluations of both count and the lower
+//! end point is reported. NL2SOL's small first steps keep Bennett5 out of a
+//! long curved valley that MINPACK's lead into (34 / 27 evaluations against
+//! 380 / 352; Dakota 38 / 26); the second attempt rescues NIST MGH10 start 1
+//! (singular convergence at `b₂ ≈ −3.3e6`) and BoxBOD start 1 (false
+//! convergence where `J` vanishes), which the NL2SOL start sends astray.
 //!
 //! **Curved valleys: a geodesic correction** (Transtrum & Sethna 2012,
 //! arXiv:1201.5885; not in NL2SOL). Where the path meets a narrow curved
@@ -88,7 +103,11 @@
 //! the step is judged by the model's prediction for its straight part `v`
 //! (the bend only removes `v`'s second-order error, which the linear model
 //! cannot see). Applying it in every iteration instead lost MGH17 start 1
-//! (to the singular point f = 1.10604 where Dakota stops too).
+//! (to the singular point f = 1.10604 where Dakota stops too). Within an
+//! iteration, a straight trial that is rejected has measured the bend along
+//! its own direction, so the shorter trials after it are bent with its
+//! `r_ss` (Watson n = 12: 408 → 338 evaluations; Bennett5 with MINPACK's
+//! start alone 380 / 352 → 145 / 99).
 //!
 //! **Two models, NL2SOL's adaptive switching** (Dennis, Gay & Welsch 1981,
 //! "An adaptive nonlinear least-squares algorithm", ACM TOMS 7). Besides the
@@ -177,15 +196,15 @@
 //!
 //! * NIST StRD, 27 problems × 2 starts, LRE ≥ 4 in every parameter: 54/54
 //!   with forward differences (step 1e-7) and `convergence_tolerance` 1e-10
-//!   (median 54 evaluations incl. FD), 54/54 with central differences at
-//!   1e-10 (median 102) and 1e-12 (median 111); Dakota NL2SOL: 49/54.
+//!   (median 55.5 evaluations incl. FD), 54/54 with central differences at
+//!   1e-10 (median 102) and 1e-12 (median 103); Dakota NL2SOL: 49/54.
 //!   With the parameters rounded to 16 digits, as the decks' parameters file
-//!   carries them, also 54/54 forward and central (medians 54 and 100.5).
+//!   carries them, also 54/54 forward and central (medians 54 and 93.5).
 //!   MGH17 start 1 is chaotic in its first steps (a 1e-16 perturbation
-//!   changes its path); it needs 460 evaluations through a long valley
+//!   changes its path); it needs 625 evaluations, both attempts counted
 //!   (4,203 before the geodesic correction). Lanczos1–3 from start 1 take
-//!   477, 479 and 518 (Dakota 453, 359, 304), Bennett5 380 and 352 (Dakota
-//!   38 and 26).
+//!   319, 336 and 342 (Dakota 453, 359, 304), Bennett5 34 and 27 (Dakota
+//!   38 and 26), Watson n = 12 338 (Dakota 169).
 //! * Moré–Garbow–Hillstrom, 35 functions: all 35 reach a minimum listed in
 //!   the paper (central or forward differences); without the floor of `Δ₀`
 //!   the trigonometric function ended in its local minimum 2.79506e-5.

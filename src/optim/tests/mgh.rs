@@ -847,7 +847,7 @@ fn mgh_all_35_reach_a_listed_minimum() {
 /// `convergence_tolerance` 1e-10; the final statistics Jacobian counted, as
 /// in the decks). Issue 3's target is ≥ 32 of the functions and a median
 /// evaluation count no higher than Dakota's on the same decks (79 forward,
-/// 141 central, `docs/nist.md`); measured 35/35 with medians 60 and 105
+/// 141 central, `docs/nist.md`); measured 35/35 with medians 69 and 127
 /// (the trigonometric function, 26, needs the floor of the initial radius,
 /// as above).
 #[test]
@@ -867,4 +867,22 @@ fn mgh_deck_settings() {
     assert!(sc >= 35, "{failed_c:?}");
     assert!(m <= 79.0, "forward median {m}");
     assert!(mc <= 141.0, "central median {mc}");
+}
+
+/// Watson with n = 12 (issue 13): Dakota 6.24's NL2SOL took 169
+/// evaluations on the issue's decks; the built-in solver must stay within
+/// twice that with the deck settings and reach the minimum 4.72238e-10. It
+/// ends in false convergence at the minimum, so the second attempt from
+/// `x₀` (`lm::second_chance`) runs too: 338 evaluations, exactly 2×.
+#[test]
+fn watson_12_within_twice_dakota() {
+    let mut p = problems().into_iter().find(|p| p.id == 20).unwrap();
+    p.n = 12;
+    p.x0 = vec![0.0; 12];
+    p.fstar = vec![(4.72238e-10, 6)];
+    let rep = minimize(&p, &p.x0, &Bounds::unbounded(12), &deck_tight()).unwrap();
+    let f = 2.0 * rep.cost.unwrap();
+    assert!(p.solved(f).is_some(), "f = {f:e}");
+    let total = rep.evaluations.total();
+    assert!(total <= 2 * 169, "{total} evaluations, Dakota 169");
 }

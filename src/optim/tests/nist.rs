@@ -323,11 +323,12 @@ fn certified_parameters_reproduce_certified_rss() {
 /// `--nocapture`), other tolerances NL2SOL-internal:
 ///
 /// * A — central differences (step 1e-7), `convergence_tolerance` 1e-12:
-///   **54/54**, median 112 evaluations (FD included);
+///   **54/54**, median 103 evaluations (FD included);
 /// * B — central differences, `convergence_tolerance` 1e-10: 54/54, median
 ///   102;
 /// * C — forward differences (step 1e-7), `convergence_tolerance` 1e-10:
-///   54/54, median 54.
+///   54/54, median 55.5 (54 before NL2SOL's first iteration; the deck
+///   settings of `nist_strd_deck_settings` give 54).
 ///
 /// Before the augmented model, A was 53/54 (BoxBOD start 1, lost on its
 /// first step) and C 49/54 (Hahn1 ×2, ENSO ×2, MGH09 start 1): ENSO's
@@ -403,7 +404,7 @@ fn standard_errors_match_certified_standard_deviations() {
 /// target: ≥ 52/54 (Dakota NL2SOL 49/54 on the tight decks) with a median
 /// evaluation count no higher than Dakota's on the same decks (55.5 forward,
 /// 103 central, `docs/nist.md`; FD and the final statistics Jacobian
-/// included on both sides); reached: 54/54 both, medians 54 and 100.5.
+/// included on both sides); reached: 54/54 both, medians 54 and 93.5.
 /// MGH17 start 1 is chaotic in its first steps (trial points with
 /// non-finite residuals, then a near-singular valley): a 1e-16 perturbation
 /// changes its path, and Dakota fails it (singular convergence); it is not
@@ -441,6 +442,28 @@ fn nist_strd_deck_settings() {
     // Dakota 6.24's medians on the same decks (docs/nist.md).
     assert!(mt <= 55.5, "tight median {mt}");
     assert!(mc <= 103.0, "central median {mc}");
+}
+
+/// Bennett5 from both starts (issue 13): Dakota 6.24's NL2SOL needs 38 and
+/// 26 evaluations on the `tight` decks (`docs/nist.md`), the built-in solver
+/// at most twice that. NL2SOL's small first radius keeps the first steps
+/// out of the long curved valley at b₁ ≈ −3000 that MINPACK's relative
+/// radius leads into (380 / 352 evaluations along it).
+#[test]
+fn bennett5_within_twice_dakota() {
+    let mut p = load("Bennett5");
+    p.round16 = true;
+    for (start, dakota) in [(1, 38), (2, 26)] {
+        let x0 = p.start(start);
+        let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &deck_tight()).unwrap();
+        let total = rep.evaluations.total();
+        let l = p.min_lre(&rep.x);
+        assert!(l >= 4.0, "Bennett5-{start}: LRE {l:.1}");
+        assert!(
+            total <= 2 * dakota,
+            "Bennett5-{start}: {total} evaluations, Dakota {dakota}"
+        );
+    }
 }
 
 /// The curved valleys of Lanczos1–3 from start 1 (issue 13): the built-in

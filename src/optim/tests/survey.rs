@@ -121,13 +121,14 @@ fn trace_one() {
     let s = deck_tight();
     let mut obs = |r: &crate::optim::IterationRecord<'_>| {
         println!(
-            "it {:3} f {:10.3e} lam {:9.2e} delta {:9.2e} rho {:6.3} evals {}",
+            "it {:3} f {:10.3e} lam {:9.2e} delta {:9.2e} rho {:6.3} evals {} x {:.5?}",
             r.iteration,
             2.0 * r.cost,
             r.lm_parameter,
             r.trust_radius,
             r.ratio,
-            r.evaluations.total()
+            r.evaluations.total(),
+            r.x
         );
     };
     let rep = crate::optim::Solver::new(s)
