@@ -444,46 +444,40 @@ fn nist_strd_deck_settings() {
     assert!(mc <= 103.0, "central median {mc}");
 }
 
-/// Bennett5 from both starts (issue 13): Dakota 6.24's NL2SOL needs 38 and
-/// 26 evaluations on the `tight` decks (`docs/nist.md`), the built-in solver
-/// at most twice that. NL2SOL's small first radius keeps the first steps
-/// out of the long curved valley at b₁ ≈ −3000 that MINPACK's relative
-/// radius leads into (380 / 352 evaluations along it).
-#[test]
-fn bennett5_within_twice_dakota() {
-    let mut p = load("Bennett5");
+/// Solve `name` from certified start `start` with the `tight` deck settings
+/// and check that it is solved (LRE ≥ 4) within twice `dakota`, the driver
+/// evaluations Dakota 6.24's NL2SOL needed on the same deck (`docs/nist.md`).
+fn within_twice_dakota(name: &'static str, start: usize, dakota: usize) {
+    let mut p = load(name);
     p.round16 = true;
-    for (start, dakota) in [(1, 38), (2, 26)] {
-        let x0 = p.start(start);
-        let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &deck_tight()).unwrap();
-        let total = rep.evaluations.total();
-        let l = p.min_lre(&rep.x);
-        assert!(l >= 4.0, "Bennett5-{start}: LRE {l:.1}");
-        assert!(
-            total <= 2 * dakota,
-            "Bennett5-{start}: {total} evaluations, Dakota {dakota}"
-        );
-    }
+    let x0 = p.start(start);
+    let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &deck_tight()).unwrap();
+    let total = rep.evaluations.total();
+    let l = p.min_lre(&rep.x);
+    assert!(l >= 4.0, "{name}-{start}: LRE {l:.1}");
+    assert!(
+        total <= 2 * dakota,
+        "{name}-{start}: {total} evaluations, Dakota {dakota}"
+    );
 }
 
-/// The curved valleys of Lanczos1–3 from start 1 (issue 13): the built-in
-/// solver must need at most twice the driver evaluations Dakota 6.24's
-/// NL2SOL needed on the same `tight` decks (453, 359 and 304, `docs/nist.md`),
-/// and still solve them. Before the geodesic correction it took 1,189, 1,143
-/// and 1,152 while it crawled along the valley with steps of a fixed radius.
+/// Bennett5 from both starts (issue 13; Dakota 38 and 26). NL2SOL's small
+/// first radius keeps the first steps out of the long curved valley at
+/// b₁ ≈ −3000 that MINPACK's relative radius leads into (380 / 352
+/// evaluations along it).
+#[test]
+fn bennett5_within_twice_dakota() {
+    within_twice_dakota("Bennett5", 1, 38);
+    within_twice_dakota("Bennett5", 2, 26);
+}
+
+/// The curved valleys of Lanczos1–3 from start 1 (issue 13; Dakota 453, 359
+/// and 304). Before the geodesic correction the built-in solver took 1,189,
+/// 1,143 and 1,152 while it crawled along the valley with steps of a fixed
+/// radius.
 #[test]
 fn lanczos_start_1_within_twice_dakota() {
     for (name, dakota) in [("Lanczos1", 453), ("Lanczos2", 359), ("Lanczos3", 304)] {
-        let mut p = load(name);
-        p.round16 = true;
-        let x0 = p.start(1);
-        let rep = minimize(&p, &x0, &Bounds::unbounded(x0.len()), &deck_tight()).unwrap();
-        let total = rep.evaluations.total();
-        let l = p.min_lre(&rep.x);
-        assert!(l >= 4.0, "{name}-1: LRE {l:.1}");
-        assert!(
-            total <= 2 * dakota,
-            "{name}-1: {total} evaluations, Dakota {dakota}"
-        );
+        within_twice_dakota(name, 1, dakota);
     }
 }
