@@ -408,6 +408,30 @@ fn journaled_points(journal: &str) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// Wait until no process works in `dir` any more (`/proc/PID/cwd`): the drivers that a killed
+/// run had started live on, and one may log its call only after its interpreter has started,
+/// which under load takes longer than any fixed sleep.
+fn wait_for_orphans(dir: &std::path::Path) {
+    let dir = dir.canonicalize().unwrap();
+    let started = std::time::Instant::now();
+    loop {
+        let busy = std::fs::read_dir("/proc").unwrap().flatten().any(|e| {
+            e.file_name()
+                .to_str()
+                .is_some_and(|n| n.parse::<u32>().is_ok())
+                && std::fs::read_link(e.path().join("cwd")).is_ok_and(|c| c == dir)
+        });
+        if !busy {
+            return;
+        }
+        assert!(
+            started.elapsed().as_secs() < 60,
+            "a driver in {dir:?} did not end"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+}
+
 /// Issue 13 point 4: a calibration killed by SIGKILL in mid-run and re-run with its journal
 /// ends with the same best parameters, bit for bit, as an uninterrupted run, and runs no
 /// journaled point again; a torn last record (a kill during the write, made here by cutting
@@ -455,7 +479,7 @@ fn restart_after_sigkill_gives_the_same_bits() {
         .unwrap()
         .success());
     child.wait().unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(200)); // a running driver finishes
+    wait_for_orphans(&killed.dir); // a driver started before the kill logs its call and ends
     let journaled = journaled_points(&killed.read("mlsm.rst.jsonl"));
     assert!(journaled.len() < total_runs, "killed in mid-run");
     let before = killed.calls().len();

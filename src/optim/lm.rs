@@ -152,7 +152,7 @@ impl Solver {
         validate_input(problem, x0, bounds, &self.settings)?;
         let mut run = Run::new(problem, bounds, &self.settings, x0.len());
         let first = run.solve(x0, observer, StartScaling::Nl2sol);
-        if !second_chance(&first.termination) {
+        if !second_chance(&first.termination, run.plateau) {
             return Ok(first);
         }
         let second = run.solve(x0, observer, StartScaling::ColumnNorms);
@@ -195,7 +195,10 @@ enum StartScaling {
 /// ended this way is run again from the start with
 /// [`StartScaling::ColumnNorms`] (the evaluations of both attempts count,
 /// `r(x₀)` and `J(x₀)` are not evaluated again, the iteration and evaluation
-/// limits are shared, and the attempt that ends lower is reported).
+/// limits are shared, and the attempt that ends lower is reported):
+/// after singular convergence, and after false convergence on a plateau
+/// (`plateau`: a column of `J` at the end fell below √ε of its size at x₀,
+/// so a parameter no longer moves the residuals).
 ///
 /// NL2SOL's first iteration (column maxima, small absolute radius) keeps
 /// Bennett5's first steps on the side of its curved valley that leads to
@@ -203,22 +206,25 @@ enum StartScaling {
 /// 26; MINPACK's scale and relative radius take 380 / 352 along the
 /// valley), but sends NIST MGH10 start 1 into singular convergence at
 /// f ≈ 3.9e9 (`b₂ ≈ −3.3e6`) and BoxBOD start 1 into false convergence at
-/// `b₂ ≈ 38.7`, where `J` vanishes. Neither diagnosis is a solution, so
-/// both are restarted from `x₀` the MINPACK way, which solves them. The cost
-/// falls where a singular or false convergence is the true outcome: the
-/// rank-deficient MGH 33 / 34 (`tight`: 21 → 29, 15 → 35 evaluations) and
-/// Watson with n = 12, which ends in false convergence at its minimum (188 →
-/// 408, Dakota 169; 338 with the bend after a rejected trial). Survey,
-/// `tight` / `tight-central` / `defaults` (totals over the cases both
-/// solvers solve; none lost): 9,669 / 17,411 / 4,201 with MINPACK's start
-/// alone, 8,878 / 16,248 / 3,880 with it; on singular convergence only,
-/// BoxBOD start 1 is lost (8,815 / 16,149 / 3,880; with today's rules
-/// Watson n = 12 then takes 149, but BoxBOD start 1 is still lost).
-fn second_chance(t: &Termination) -> bool {
-    matches!(
-        t,
-        Termination::SingularConvergence | Termination::FalseConvergence
-    )
+/// `b₂ ≈ 38.7`, where the column of `J` for `b₂` vanishes (`e^{−b₂x}`).
+/// Neither is a solution, so both are restarted from `x₀` the MINPACK way,
+/// which solves them. False convergence elsewhere is NL2SOL's honest end
+/// in a flat valley or at a minimum that the tests cannot confirm (Watson
+/// with n = 12 at f = 4.7e-10, the band calibration deck): a restart there
+/// only repeats the work (Watson n = 12: 149 → 338 evaluations, Dakota
+/// 169). The cost of a restart falls where singular convergence is the true
+/// outcome: the rank-deficient MGH 33 / 34 (`tight`: 21 → 29, 15 → 35).
+/// Survey, `tight` / `tight-central` / `defaults` (totals over the cases
+/// both solvers solve; none lost): 9,669 / 17,411 / 4,201 with MINPACK's
+/// start alone, 8,686 / 15,803 / 3,698 with this; restarting after every
+/// false convergence changes only Watson n = 12 (338); after singular
+/// convergence only, BoxBOD start 1 is lost.
+fn second_chance(t: &Termination, plateau: bool) -> bool {
+    match t {
+        Termination::SingularConvergence => true,
+        Termination::FalseConvergence => plateau,
+        _ => false,
+    }
 }
 
 /// The first radius of the attempt started the NL2SOL way: NL2SOL's
@@ -676,6 +682,7 @@ struct Run<'a, P: ?Sized> {
     /// `r(x₀)` and `J(x₀)` of the first attempt, reused by the second (the
     /// evaluation cache of `mlsm calibrate` would serve them too).
     start: Option<(Vec<f64>, Vec<f64>)>,
+    plateau: bool,
 }
 
 impl<'a, P: Residuals + ?Sized> Run<'a, P> {
@@ -691,6 +698,7 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             iterations: 0,
             typical: Vec::new(),
             start: None,
+            plateau: false,
         }
     }
 
@@ -1172,7 +1180,8 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
                     // 3,736 (Bennett5 380 / 352 → 145 / 99, Watson n = 12
                     // 233 → 202); with the NL2SOL start as now 8,777 /
                     // 16,077 / 3,829 → 8,686 / 15,803 / 3,698 (Watson
-                    // n = 12 408 → 338).
+                    // n = 12 188 → 149; the MGH `tight-central` median
+                    // 148 → 127, Dakota's 141).
                     if !corrected && actual.is_finite() {
                         curv = Some(Curvature::new(&r1, &r, &js_act, &step));
                         valley = true;
@@ -1305,6 +1314,16 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             }
             first = false;
         };
+        // A parameter that no longer moves the residuals (its column of J
+        // fell below √ε of its size at x₀): the path ran onto a plateau.
+        self.plateau = jac_current
+            && self.start.as_ref().is_some_and(|(_, j0)| {
+                (0..n).any(|j| {
+                    let c = enorm(&jac[j * m..(j + 1) * m]);
+                    let c0 = enorm(&j0[j * m..(j + 1) * m]);
+                    c <= f64::EPSILON.sqrt() * c0
+                })
+            });
 
         let statistics = if !s.compute_statistics {
             Statistics::Unavailable(StatisticsUnavailable::NotRequested)

@@ -69,7 +69,8 @@
 //! carried over in proportion to `‖D s‖`). One exception: when the
 //! Gauss–Newton step at `x₀` lies within MINPACK's cautious radius
 //! `max(0.1‖D x₀‖, 0.3)`, it is taken (no growth from 1/1.1 needed). If that
-//! attempt ends in singular or false convergence, a second one starts again
+//! attempt ends in singular convergence, or in false convergence on a
+//! plateau (a column of `J` fell below √ε of its size at `x₀`), a second one starts again
 //! from `x₀` the MINPACK way (`D` the column norms, never decreasing,
 //! `Δ₀ = max(0.1‖D x₀‖, 0.3)`, at most two radius increases per iteration),
 //! reusing `r(x₀)` and `J(x₀)`; the evaluations of both count and the lower
@@ -106,8 +107,9 @@
 //! (to the singular point f = 1.10604 where Dakota stops too). Within an
 //! iteration, a straight trial that is rejected has measured the bend along
 //! its own direction, so the shorter trials after it are bent with its
-//! `r_ss` (Watson n = 12: 408 → 338 evaluations; Bennett5 with MINPACK's
-//! start alone 380 / 352 → 145 / 99).
+//! `r_ss` (Watson n = 12: 188 → 149 evaluations, the MGH `tight-central`
+//! median 148 → 127; Bennett5 with MINPACK's start alone 380 / 352 → 145 /
+//! 99).
 //!
 //! **Two models, NL2SOL's adaptive switching** (Dennis, Gay & Welsch 1981,
 //! "An adaptive nonlinear least-squares algorithm", ACM TOMS 7). Besides the
@@ -204,7 +206,7 @@
 //!   changes its path); it needs 625 evaluations, both attempts counted
 //!   (4,203 before the geodesic correction). Lanczos1–3 from start 1 take
 //!   319, 336 and 342 (Dakota 453, 359, 304), Bennett5 34 and 27 (Dakota
-//!   38 and 26), Watson n = 12 338 (Dakota 169).
+//!   38 and 26), Watson n = 12 149 (Dakota 169).
 //! * Moré–Garbow–Hillstrom, 35 functions: all 35 reach a minimum listed in
 //!   the paper (central or forward differences); without the floor of `Δ₀`
 //!   the trigonometric function ended in its local minimum 2.79506e-5.

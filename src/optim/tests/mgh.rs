@@ -872,8 +872,8 @@ fn mgh_deck_settings() {
 /// Watson with n = 12 (issue 13): Dakota 6.24's NL2SOL took 169
 /// evaluations on the issue's decks; the built-in solver must stay within
 /// twice that with the deck settings and reach the minimum 4.72238e-10. It
-/// ends in false convergence at the minimum, so the second attempt from
-/// `x₀` (`lm::second_chance`) runs too: 338 evaluations, exactly 2×.
+/// ends in false convergence at the minimum, not on a plateau, so no second
+/// attempt runs (`lm::second_chance`): 149 evaluations (338 with one).
 #[test]
 fn watson_12_within_twice_dakota() {
     let mut p = problems().into_iter().find(|p| p.id == 20).unwrap();
