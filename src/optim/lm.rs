@@ -505,6 +505,12 @@ impl Model {
     }
 }
 
+/// `‖D v‖`.
+fn scaled_norm(v: &[f64], diag: &[f64]) -> f64 {
+    let dv: Vec<f64> = v.iter().zip(diag).map(|(a, d)| a * d).collect();
+    enorm(&dv)
+}
+
 /// Relative step `max_j |x⁺_j − x_j| / (|x⁺_j| + |x_j|)`, over the
 /// components not both zero.
 ///
@@ -516,12 +522,6 @@ impl Model {
 /// `x_conv_tol` relative to itself, which is what "relative change in x" means
 /// for each identified input; it is invariant to the units of each
 /// parameter, as `RELDX` is.
-/// `‖D v‖`.
-fn scaled_norm(v: &[f64], diag: &[f64]) -> f64 {
-    let dv: Vec<f64> = v.iter().zip(diag).map(|(a, d)| a * d).collect();
-    enorm(&dv)
-}
-
 fn reldx(x: &[f64], x1: &[f64]) -> f64 {
     let mut worst = 0.0_f64;
     for (&a, &b) in x.iter().zip(x1) {
@@ -1259,8 +1259,9 @@ impl<'a, P: Residuals + ?Sized> Run<'a, P> {
             // survey total to 8,860 but loses MGH17 start 1 (with ρ > 0.5
             // … 0.99 too; see docs/nist.md); keeping it on after every
             // iteration (NL2SOL's start without the first-radius exception,
-            // the bend after a rejected trial) loses nothing but takes
-            // Watson n = 12 to 380 evaluations, past twice Dakota's 169.
+            // the bend after a rejected trial, a second attempt after every
+            // false convergence) loses nothing but takes Watson n = 12 to
+            // 380 evaluations, past twice Dakota's 169.
             valley = rejected && accepted.ratio > POOR_RATIO;
             curv = Some(Curvature::new(
                 &accepted.r,

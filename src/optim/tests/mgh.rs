@@ -885,4 +885,6 @@ fn watson_12_within_twice_dakota() {
     assert!(p.solved(f).is_some(), "f = {f:e}");
     let total = rep.evaluations.total();
     assert!(total <= 2 * 169, "{total} evaluations, Dakota 169");
+    // No second attempt at a minimum that is not a plateau (149 measured).
+    assert!(total <= 169, "{total} evaluations: a second attempt ran?");
 }
