@@ -249,13 +249,6 @@ pub fn study(input: &BandFitInput) -> Result<StudyOutput, ReproduceError> {
                 _ => (*v, "", d.clone()),
             };
             out.rows.push(ReportRow {
-                id: format!("calib_bandfit_{sid}_{d}"),
-                quantity: format!("Band-fit {qty} ({label}, {})", input.deck.name),
-                paper: "—".into(),
-                paper_value: None,
-                ours: val,
-                unit: unit.into(),
-                tolerance: 1e-9,
                 cause: format!(
                     "Least squares over the band, not the paper's single-frequency match. \
                      Termination: {}.",
@@ -265,33 +258,37 @@ pub fn study(input: &BandFitInput) -> Result<StudyOutput, ReproduceError> {
                         &o.termination
                     }
                 ),
+                ..ReportRow::from_run(
+                    format!("calib_bandfit_{sid}_{d}"),
+                    format!("Band-fit {qty} ({label}, {})", input.deck.name),
+                    "—",
+                    val,
+                    unit,
+                )
             });
         }
-        out.rows.push(ReportRow {
-            id: format!("calib_bandfit_{sid}_residual_norm"),
-            quantity: format!("Band-fit residual norm ‖r‖ ({label}, {})", input.deck.name),
-            paper: "not stated".into(),
-            paper_value: None,
-            ours: norm,
-            unit: String::new(),
-            tolerance: 1e-9,
-            cause: String::new(),
-        });
+        out.rows.push(ReportRow::from_run(
+            format!("calib_bandfit_{sid}_residual_norm"),
+            format!("Band-fit residual norm ‖r‖ ({label}, {})", input.deck.name),
+            "not stated",
+            norm,
+            "",
+        ));
         if let Some(c) = o.correlation {
             out.rows.push(ReportRow {
-                id: format!("calib_bandfit_{sid}_correlation"),
-                quantity: format!(
-                    "Correlation of {} and {} at the band optimum ({label})",
-                    descs[0], descs[1]
-                ),
-                paper: "not stated".into(),
-                paper_value: None,
-                ours: c,
-                unit: String::new(),
-                tolerance: 1e-9,
                 cause: "From the solver's covariance s²(JᵀJ)⁻¹: near ±1 means the data fix one \
                         combination of the two inputs, not each."
                     .into(),
+                ..ReportRow::from_run(
+                    format!("calib_bandfit_{sid}_correlation"),
+                    format!(
+                        "Correlation of {} and {} at the band optimum ({label})",
+                        descs[0], descs[1]
+                    ),
+                    "not stated",
+                    c,
+                    "",
+                )
             });
         }
         let cells: Vec<String> = o

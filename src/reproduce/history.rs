@@ -296,19 +296,16 @@ pub fn study(input: &HistoryInput) -> Result<StudyOutput, ReproduceError> {
                 ),
             });
         }
-        out.rows.push(ReportRow {
-            id: format!("calib_{sid}_residual_norm"),
-            quantity: format!(
+        out.rows.push(ReportRow::from_run(
+            format!("calib_{sid}_residual_norm"),
+            format!(
                 "Final residual norm ‖r‖ of Eq. 78 ({label}, {})",
                 input.deck.name
             ),
-            paper: "not stated".into(),
-            paper_value: None,
-            ours: norm,
-            unit: String::new(),
-            tolerance: 1e-9,
-            cause: String::new(),
-        });
+            "not stated",
+            norm,
+            "",
+        ));
         let _ = writeln!(
             md,
             "- **{label}**: {} evaluations in the tabular file{}; best {}; ‖r‖ = {}; {}.",

@@ -88,6 +88,23 @@ pub struct ReportRow {
     pub cause: String,
 }
 
+impl ReportRow {
+    /// A row for a value computed from a run's files that the paper gives no number for:
+    /// regenerated to 1e-9, with no cause (set `cause` with struct update where one is due).
+    pub fn from_run(id: String, quantity: String, paper: &str, ours: f64, unit: &str) -> Self {
+        ReportRow {
+            id,
+            quantity,
+            paper: paper.into(),
+            paper_value: None,
+            ours,
+            unit: unit.into(),
+            tolerance: 1e-9,
+            cause: String::new(),
+        }
+    }
+}
+
 /// What a study produces.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct StudyOutput {
