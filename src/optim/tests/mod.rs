@@ -7,6 +7,7 @@
 
 mod behaviour;
 mod bounded;
+mod deck_table;
 mod mgh;
 mod nist;
 mod support;
